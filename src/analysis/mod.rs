@@ -1,0 +1,30 @@
+//! Analyses of the closed loop: modal, Campbell, harmonic response and covariance.
+//! Each is a plain function returning a plain result struct.
+
+mod campbell;
+mod modal;
+
+pub use campbell::{CampbellPoint, CampbellResult, campbell, speed_range};
+pub use modal::{
+    ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,
+    undamped_frequencies,
+};
+
+use crate::closed_loop::ClosedLoopError;
+
+/// Errors of an analysis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    /// The model could not be built or is unstable.
+    #[error(transparent)]
+    ClosedLoop(#[from] ClosedLoopError),
+    /// An eigen-solver failure.
+    #[error("eigen-decomposition failed: {0}")]
+    Eigen(String),
+    /// A linear solve failed.
+    #[error("linear algebra: {0}")]
+    Linalg(String),
+    /// Bad settings.
+    #[error("{0}")]
+    Settings(String),
+}

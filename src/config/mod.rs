@@ -1,0 +1,167 @@
+//! The rig file (TOML): parsing with unknown-key detection, and building the model objects.
+//! This layer sits on top of the numerical modules; nothing below it knows about files.
+
+mod build;
+pub mod schema;
+
+pub use build::build_rig;
+pub use schema::RigFile;
+
+use std::path::Path;
+
+use crate::rig::Rig;
+
+/// The embedded default rig (the paper's reference rig, method.md sections 1-5).
+pub const DEFAULT_RIG: &str = include_str!("../../rigs/reference.toml");
+
+/// Errors reading a rig file.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read rig file {path}: {source}")]
+    Io {
+        /// Path.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// TOML syntax, a wrong type, or an unknown key.
+    #[error("{source_name}, line {line}{table}: {message}")]
+    Parse {
+        /// File name.
+        source_name: String,
+        /// 1-based line.
+        line: usize,
+        /// `, in table [x]` or empty.
+        table: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value that parses but is not acceptable.
+    #[error("{place}: {message}")]
+    Invalid {
+        /// Table entry and key.
+        place: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A parsed rig file: the rig and the raw tables that later stages interpret.
+#[derive(Debug, Clone)]
+pub struct RigConfig {
+    /// Where it came from (`<default rig>` or a path).
+    pub source_name: String,
+    /// The TOML text.
+    pub text: String,
+    /// The raw parsed file.
+    pub file: RigFile,
+    /// The built rig.
+    pub rig: Rig,
+}
+
+/// Parse rig-file text.
+///
+/// # Errors
+/// [`ConfigError::Parse`] with the line and table for syntax errors, wrong types and unknown keys;
+/// [`ConfigError::Invalid`] for bad values.
+pub fn parse(text: &str, source_name: &str) -> Result<RigConfig, ConfigError> {
+    let file: RigFile = toml::from_str(text).map_err(|e| {
+        let offset = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
+        let line = text[..offset].matches('\n').count() + 1;
+        let table = enclosing_table(text, offset)
+            .map(|t| format!(", in table {t}"))
+            .unwrap_or_default();
+        ConfigError::Parse {
+            source_name: source_name.to_string(),
+            line,
+            table,
+            message: e.message().trim().replace("unknown field", "unknown key"),
+        }
+    })?;
+    let rig = build_rig(&file).map_err(|e| match e {
+        ConfigError::Invalid { place, message } => ConfigError::Invalid {
+            place: format!("{source_name}: {place}"),
+            message,
+        },
+        other => other,
+    })?;
+    Ok(RigConfig {
+        source_name: source_name.to_string(),
+        text: text.to_string(),
+        file,
+        rig,
+    })
+}
+
+/// Load a rig file, or the embedded default when `path` is `None`.
+///
+/// # Errors
+/// As [`parse`], plus [`ConfigError::Io`].
+pub fn load(path: Option<&Path>) -> Result<RigConfig, ConfigError> {
+    match path {
+        None => parse(DEFAULT_RIG, "<default rig>"),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|source| ConfigError::Io {
+                path: p.display().to_string(),
+                source,
+            })?;
+            parse(&text, &p.display().to_string())
+        }
+    }
+}
+
+/// The `[table]` or `[[array]]` header in force at byte `offset`.
+fn enclosing_table(text: &str, offset: usize) -> Option<String> {
+    let before = &text[..offset];
+    let start_of_line = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    // A header on the offending line itself counts (e.g. an unknown table name).
+    let upto = text[start_of_line..]
+        .find('\n')
+        .map(|i| start_of_line + i)
+        .unwrap_or(text.len());
+    text[..upto].lines().rev().find_map(|l| {
+        let t = l.trim();
+        if t.starts_with('[') {
+            let end = t.rfind(']')?;
+            Some(t[..=end].to_string())
+        } else {
+            None
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_rig_parses() {
+        let cfg = parse(DEFAULT_RIG, "default").unwrap();
+        assert_eq!(cfg.rig.rotor.n_nodes(), 4);
+        assert_eq!(cfg.rig.amb_axes().len(), 4);
+        assert!((cfg.rig.excitation.noise.reference_force_rms - 0.17447).abs() < 1e-5);
+    }
+
+    #[test]
+    fn unknown_key_names_key_and_table() {
+        let text = DEFAULT_RIG.replacen("repeat = 3", "repeat = 3\nlenght = 2.0", 1);
+        let err = parse(&text, "t.toml").unwrap_err().to_string();
+        assert!(err.contains("lenght"), "{err}");
+        assert!(err.contains("[[shaft]]"), "{err}");
+    }
+
+    #[test]
+    fn negative_length_is_named() {
+        let text = DEFAULT_RIG.replacen("length = 0.15", "length = -0.15", 1);
+        let err = parse(&text, "t.toml").unwrap_err().to_string();
+        assert!(err.contains("length = -0.15"), "{err}");
+    }
+
+    #[test]
+    fn inconsistent_ki_and_km() {
+        let text = DEFAULT_RIG.replacen("ki = 8.0 ", "ki = 8.0\nkm = 1.0e-5 ", 1);
+        let err = parse(&text, "t.toml").unwrap_err().to_string();
+        assert!(err.contains("disagree"), "{err}");
+    }
+}

@@ -1,0 +1,26 @@
+//! ambfdi: model-based fault detection and isolation for flexible rotors on active magnetic
+//! bearings, after Silva & Pederiva, "Electrical Fault Detection in a Rotor Supported by Active
+//! Magnetic Bearing". Conventions: `docs/method.md`.
+//!
+//! The modules follow the pipeline, with arrows one way:
+//! `rotor -> bearing -> controller -> closed_loop -> excitation -> analysis / simulation ->
+//! correlation -> neural -> residual -> fault -> diagnosis`; `config` and the reports sit on top.
+#![warn(missing_docs)]
+
+pub mod linalg;
+
+pub mod rotor;
+
+pub mod bearing;
+
+pub mod controller;
+
+pub mod closed_loop;
+
+pub mod excitation;
+
+pub mod rig;
+
+pub mod analysis;
+
+pub mod config;
