@@ -23,4 +23,12 @@ pub mod rig;
 
 pub mod analysis;
 
+pub mod simulation;
+
+pub mod correlation;
+
+pub mod neural;
+
 pub mod config;
+
+pub mod io;

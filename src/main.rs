@@ -4,6 +4,12 @@
 mod cli;
 
 fn main() -> std::process::ExitCode {
+    // Behave like other Unix tools when the reader of stdout goes away (`ambfdi ... | head`).
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     match cli::run() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

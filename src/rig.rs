@@ -78,3 +78,20 @@ impl Rig {
         }
     }
 }
+
+/// FNV-1a 64-bit hash of bytes, as 16 hex digits (a fingerprint, not a security measure).
+pub fn fingerprint(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl Rig {
+    /// A fingerprint of the whole rig (its canonical JSON form).
+    pub fn hash(&self) -> String {
+        fingerprint(serde_json::to_string(self).unwrap_or_default().as_bytes())
+    }
+}

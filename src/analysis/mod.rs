@@ -2,9 +2,16 @@
 //! Each is a plain function returning a plain result struct.
 
 mod campbell;
+mod covariance;
+mod harmonic;
 mod modal;
 
 pub use campbell::{CampbellPoint, CampbellResult, campbell, speed_range};
+pub use covariance::{Covariance, covariance, lyapunov_solver, noise_input, unit_noise_covariance};
+pub use harmonic::{
+    UnbalanceSweep, harmonic_correlation, harmonic_state, harmonic_state_balanced,
+    unbalance_response, unbalance_sweep,
+};
 pub use modal::{
     ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,
     undamped_frequencies,

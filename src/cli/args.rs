@@ -22,8 +22,100 @@ pub enum Command {
     Model(ModelArgs),
     /// Modes over a range of speeds.
     Campbell(CampbellArgs),
+    /// Stationary correlations (Lyapunov + harmonic).
+    Covariance(CovarianceArgs),
+    /// Time-domain simulation to CSV.
+    Simulate(SimulateArgs),
+    /// Windowed correlations of a CSV record.
+    Correlate(CorrelateArgs),
     /// The paper's study on the embedded rig (for now: the model summary).
     Reproduce(ModelArgs),
+}
+
+/// `ambfdi covariance`.
+#[derive(Debug, Args)]
+pub struct CovarianceArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// Speed (rpm).
+    #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
+    pub speed: Option<f64>,
+    /// Noise level (% of the reference unbalance force).
+    #[arg(long, allow_negative_numbers = true, value_name = "PCT")]
+    pub noise: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ambfdi simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// Duration (s).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        default_value_t = 4.0,
+        value_name = "S"
+    )]
+    pub duration: f64,
+    /// Sample rate (Hz).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        default_value_t = 10000.0,
+        value_name = "HZ"
+    )]
+    pub rate: f64,
+    /// Noise level (%).
+    #[arg(long, allow_negative_numbers = true, value_name = "PCT")]
+    pub noise: Option<f64>,
+    /// Speed (rpm).
+    #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
+    pub speed: Option<f64>,
+    /// Seed of the random generator.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// `all`, or a comma-separated list of state labels (default: y, z at every node, bearing
+    /// velocities, controller states).
+    #[arg(long, value_name = "all|LIST")]
+    pub channels: Option<String>,
+    /// Measurement view of the bearing displacements: `true` or `sensor`.
+    #[arg(long, default_value = "true")]
+    pub view: String,
+    /// Output CSV file (a `.meta.json` sidecar is written beside it).
+    #[arg(long, value_name = "F.csv")]
+    pub out: std::path::PathBuf,
+}
+
+/// `ambfdi correlate`.
+#[derive(Debug, Args)]
+pub struct CorrelateArgs {
+    /// The CSV record (header `t,<channels>`).
+    #[arg(long, value_name = "F.csv")]
+    pub data: std::path::PathBuf,
+    /// Window length (s).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        default_value_t = 4.0,
+        value_name = "S"
+    )]
+    pub window: f64,
+    /// Channels to use (comma-separated; default all).
+    #[arg(long, value_name = "LIST")]
+    pub channels: Option<String>,
+    /// Also lagged correlations up to this lag (s), by FFT (JSON output).
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    pub max_lag: Option<f64>,
+    /// Pairs for the lagged correlations, `a:b,c:d` (default: each channel with itself).
+    #[arg(long, value_name = "a:b,...")]
+    pub pairs: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The rig file option shared by all subcommands.
@@ -50,7 +142,7 @@ pub struct ModelArgs {
     #[command(flatten)]
     pub config: ConfigArg,
     /// Speed (rpm); the rig's operating speed when absent.
-    #[arg(long, value_name = "RPM")]
+    #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
     pub speed: Option<f64>,
     /// Print JSON instead of a readable summary.
     #[arg(long)]

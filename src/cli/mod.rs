@@ -3,6 +3,8 @@
 mod args;
 mod model;
 mod output;
+mod progress;
+mod signals;
 
 use anyhow::Result;
 use clap::Parser;
@@ -16,6 +18,9 @@ pub fn run() -> Result<()> {
         Command::Rig(a) => model::rig(a),
         Command::Model(a) => model::model(a),
         Command::Campbell(a) => model::campbell(a),
+        Command::Covariance(a) => signals::covariance_cmd(a),
+        Command::Simulate(a) => signals::simulate_cmd(a),
+        Command::Correlate(a) => signals::correlate_cmd(a),
         Command::Reproduce(a) => model::model(a),
     }
 }

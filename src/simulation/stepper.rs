@@ -1,0 +1,131 @@
+//! The fast stepper: the discrete loop in real modal coordinates, stepped a block of samples at a
+//! time. Per block of B samples: `U = G H` (noise input of B columns of standard normals), the
+//! diagonal recurrence `z_{k+1} = mu z_k + u_k` per complex mode, and `Y^T = Z^T C^T`, both
+//! products by faer's matrix multiply (sequential, so results do not depend on thread count).
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
+use nalgebra::{Complex, DMatrix};
+
+use super::modal::ModalBasis;
+
+/// Block size (samples).
+pub const BLOCK: usize = 512;
+
+/// Real modal stepper: state `[Re z (k); Im z (k)]`.
+#[derive(Debug, Clone)]
+pub struct BlockStepper {
+    k: usize,
+    r: usize,
+    nch: usize,
+    mu_re: Vec<f64>,
+    mu_im: Vec<f64>,
+    /// Noise input (2k x r): rows Re then Im.
+    g: Mat<f64>,
+    /// Output transposed (2k x nch): `y = c_re . Re z - c_im . Im z` with weights folded in.
+    ct: Mat<f64>,
+    z_re: Vec<f64>,
+    z_im: Vec<f64>,
+    /// Work: noise input of a block (2k x B, column-major).
+    u: Vec<f64>,
+    /// Work: modal states of a block (2k x B, column-major).
+    zb: Vec<f64>,
+}
+
+impl BlockStepper {
+    /// From a modal basis, step h, noise factor `l_b` (n x r, balanced) and outputs `c_b` (nch x n).
+    pub fn new(basis: &ModalBasis, h: f64, l_b: &DMatrix<f64>, c_b: &DMatrix<f64>) -> Self {
+        let k = basis.len();
+        let r = l_b.ncols();
+        let nch = c_b.nrows();
+        let mu: Vec<Complex<f64>> = basis.lambda.iter().map(|l| (l * h).exp()).collect();
+        let gm = &basis.w * l_b.map(|v| Complex::new(v, 0.0)); // k x r
+        let g = Mat::<f64>::from_fn(2 * k, r, |i, j| {
+            if i < k {
+                gm[(i, j)].re
+            } else {
+                gm[(i - k, j)].im
+            }
+        });
+        let cm = c_b.map(|v| Complex::new(v, 0.0)) * &basis.v; // nch x k
+        let ct = Mat::<f64>::from_fn(2 * k, nch, |i, ch| {
+            if i < k {
+                basis.weight[i] * cm[(ch, i)].re
+            } else {
+                -basis.weight[i - k] * cm[(ch, i - k)].im
+            }
+        });
+        BlockStepper {
+            k,
+            r,
+            nch,
+            mu_re: mu.iter().map(|m| m.re).collect(),
+            mu_im: mu.iter().map(|m| m.im).collect(),
+            g,
+            ct,
+            z_re: vec![0.0; k],
+            z_im: vec![0.0; k],
+            u: vec![0.0; 2 * k * BLOCK],
+            zb: vec![0.0; 2 * k * BLOCK],
+        }
+    }
+
+    /// Standard normals consumed per step.
+    pub fn noise_rank(&self) -> usize {
+        self.r
+    }
+
+    /// Set the modal state from a balanced physical state.
+    pub fn set_state(&mut self, basis: &ModalBasis, x_b: &[f64]) {
+        for i in 0..self.k {
+            let s: Complex<f64> = x_b
+                .iter()
+                .enumerate()
+                .map(|(j, x)| basis.w[(i, j)] * *x)
+                .sum();
+            self.z_re[i] = s.re;
+            self.z_im[i] = s.im;
+        }
+    }
+
+    /// Step `b <= BLOCK` samples. `eta` holds the normals column by column (r per sample, in
+    /// sample order); `y` receives the outputs channel-major (`y[ch * b + s]`) of the states
+    /// *before* each step, i.e. of samples 0..b of the block.
+    pub fn block(&mut self, b: usize, eta: &[f64], y: &mut [f64]) {
+        let (k, r) = (self.k, self.r);
+        debug_assert!(b <= BLOCK && eta.len() >= r * b && y.len() >= self.nch * b);
+        let k2 = 2 * k;
+        if r > 0 {
+            let h = faer::MatRef::from_column_major_slice(&eta[..r * b], r, b);
+            let u = faer::MatMut::from_column_major_slice_mut(&mut self.u[..k2 * b], k2, b);
+            matmul(u, Accum::Replace, self.g.as_ref(), h, 1.0, Par::Seq);
+        } else {
+            self.u[..k2 * b].iter_mut().for_each(|v| *v = 0.0);
+        }
+        let (mr, mi) = (&self.mu_re[..], &self.mu_im[..]);
+        let (zre, zim) = (&mut self.z_re[..], &mut self.z_im[..]);
+        for s in 0..b {
+            let zcol = &mut self.zb[s * k2..(s + 1) * k2];
+            zcol[..k].copy_from_slice(zre);
+            zcol[k..].copy_from_slice(zim);
+            let ucol = &self.u[s * k2..(s + 1) * k2];
+            let (ur, ui) = ucol.split_at(k);
+            for i in 0..k {
+                let (zr, zi) = (zre[i], zim[i]);
+                zre[i] = mr[i] * zr - mi[i] * zi + ur[i];
+                zim[i] = mr[i] * zi + mi[i] * zr + ui[i];
+            }
+        }
+        // Y^T (b x nch) = Z^T (b x 2k) * Ct (2k x nch), written channel-major into y.
+        let zb = faer::MatRef::from_column_major_slice(&self.zb[..k2 * b], k2, b);
+        let yt = faer::MatMut::from_column_major_slice_mut(&mut y[..self.nch * b], b, self.nch);
+        matmul(
+            yt,
+            Accum::Replace,
+            zb.transpose(),
+            self.ct.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+    }
+}
