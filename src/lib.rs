@@ -29,6 +29,16 @@ pub mod correlation;
 
 pub mod neural;
 
+pub mod residual;
+
+pub mod fault;
+
+pub mod diagnosis;
+
 pub mod config;
 
 pub mod io;
+
+pub mod study;
+
+pub mod report;

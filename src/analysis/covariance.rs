@@ -32,6 +32,8 @@ pub struct Covariance {
     pub x_harmonic: DVector<Complex<f64>>,
     /// Spin speed (rad/s) = forcing frequency of the unbalance.
     pub omega: f64,
+    /// White-noise intensity W per translational DOF (N^2 s).
+    pub noise_intensity: f64,
 }
 
 /// `Q = B W_f B^T` for white noise of intensity `w` on every translational DOF.
@@ -110,6 +112,7 @@ pub fn covariance(cl: &ClosedLoop, excitation: &Excitation) -> Result<Covariance
         q: noise_input(cl, w),
         x_harmonic: x,
         omega: cl.speed,
+        noise_intensity: w,
     })
 }
 

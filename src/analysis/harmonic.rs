@@ -36,6 +36,7 @@ pub fn harmonic_state_balanced(
     forces: &DVector<Complex<f64>>,
     omega: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
+    crate::linalg::sequential();
     let n = ab.nrows();
     if forces.len() != cl.n_dof {
         return Err(AnalysisError::Settings(format!(

@@ -28,8 +28,89 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Windowed correlations of a CSV record.
     Correlate(CorrelateArgs),
-    /// The paper's study on the embedded rig (for now: the model summary).
-    Reproduce(ModelArgs),
+    /// Train a detector (networks, thresholds, signatures) on the healthy model.
+    Train(TrainArgs),
+    /// Print the compatibility equations of the bearing axes.
+    Equations(EquationsArgs),
+    /// Diagnose a recorded CSV file with a trained detector.
+    Detect(DetectArgs),
+    /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
+    Reproduce(ReproduceArgs),
+}
+
+/// `ambfdi train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// Seed of the training set, the restarts and the calibration records.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Number of training samples.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Output detector file (JSON).
+    #[arg(long, value_name = "detector.json")]
+    pub out: std::path::PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ambfdi equations`.
+#[derive(Debug, Args)]
+pub struct EquationsArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// One axis (e.g. z1); all AMB axes when absent.
+    #[arg(long)]
+    pub axis: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ambfdi detect`.
+#[derive(Debug, Args)]
+pub struct DetectArgs {
+    /// The detector file written by `ambfdi train`.
+    #[arg(long, value_name = "D.json")]
+    pub detector: std::path::PathBuf,
+    /// The record (CSV in the `simulate` format).
+    #[arg(long, value_name = "F.csv")]
+    pub data: std::path::PathBuf,
+    /// Measurement view of the record's bearing displacements: `true` or `sensor`.
+    #[arg(long, default_value = "true")]
+    pub view: String,
+    /// Window length (s); the calibration window when absent.
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    pub window: Option<f64>,
+    /// Check the detector against this rig file.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<std::path::PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ambfdi reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Master seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Windows per case.
+    #[arg(long, default_value_t = 8)]
+    pub windows: usize,
+    /// Print the machine-readable form.
+    #[arg(long)]
+    pub json: bool,
+    /// Write reproduce.md and reproduce.json into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+    /// Save the trained detector to this file as well.
+    #[arg(long, value_name = "D.json")]
+    pub save_detector: Option<std::path::PathBuf>,
 }
 
 /// `ambfdi covariance`.
@@ -85,6 +166,9 @@ pub struct SimulateArgs {
     /// Measurement view of the bearing displacements: `true` or `sensor`.
     #[arg(long, default_value = "true")]
     pub view: String,
+    /// A fault, e.g. `sensor-gain:z1=16000` (repeatable; added to the rig file's [[fault]]).
+    #[arg(long = "fault", value_name = "KIND:LOC=VALUE")]
+    pub faults: Vec<String>,
     /// Output CSV file (a `.meta.json` sidecar is written beside it).
     #[arg(long, value_name = "F.csv")]
     pub out: std::path::PathBuf,

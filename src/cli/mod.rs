@@ -1,10 +1,12 @@
 //! Subcommands of the `ambfdi` binary.
 
 mod args;
+mod detector;
 mod model;
 mod output;
 mod progress;
 mod signals;
+mod study;
 
 use anyhow::Result;
 use clap::Parser;
@@ -21,6 +23,9 @@ pub fn run() -> Result<()> {
         Command::Covariance(a) => signals::covariance_cmd(a),
         Command::Simulate(a) => signals::simulate_cmd(a),
         Command::Correlate(a) => signals::correlate_cmd(a),
-        Command::Reproduce(a) => model::model(a),
+        Command::Train(a) => detector::train_cmd(a),
+        Command::Equations(a) => detector::equations_cmd(a),
+        Command::Detect(a) => detector::detect_cmd(a),
+        Command::Reproduce(a) => study::reproduce_cmd(a),
     }
 }

@@ -118,7 +118,12 @@ pub fn sample_count(duration: f64, rate: f64) -> Result<u64> {
 
 pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let cfg = load(&a.config)?;
-    let rig = overridden_rig(&cfg, a.speed, a.noise)?;
+    let base = overridden_rig(&cfg, a.speed, a.noise)?;
+    let mut faults = ambfdi::config::faults(&cfg)?;
+    for f in &a.faults {
+        faults.extend(ambfdi::fault::parse_fault(f)?);
+    }
+    let rig = ambfdi::fault::apply(&base, &faults)?;
     let view = view_arg(&a.view)?;
     let n = sample_count(a.duration, a.rate)?;
     let cl = rig.closed_loop()?;
@@ -152,12 +157,12 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         "rig": {
             "name": rig.name,
             "source": cfg.source_name,
-            "hash": rig.hash(),
+            "hash": base.hash(),
             "speed_rpm": rig.speed_rpm(),
             "toml": cfg.text,
         },
         "excitation": rig.excitation,
-        "faults": Vec::<String>::new(),
+        "faults": faults.iter().map(|f| f.to_grammar()).collect::<Vec<_>>(),
         "plan": plan.info,
     });
     write_atomic(&metadata_path(&a.out), json_text(&meta).as_bytes())?;
@@ -369,7 +374,7 @@ fn probe_rate(path: &Path) -> Result<f64> {
             })?;
         times.push(t);
     }
-    if times.len() < 2 || !(times[1] > times[0]) {
+    if times.len() < 2 || times[1] <= times[0] {
         bail!(
             "{}: at least two samples with increasing time are needed",
             path.display()

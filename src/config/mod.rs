@@ -2,9 +2,11 @@
 //! This layer sits on top of the numerical modules; nothing below it knows about files.
 
 mod build;
+mod detector;
 pub mod schema;
 
 pub use build::build_rig;
+pub use detector::{detector_settings, faults};
 pub use schema::RigFile;
 
 use std::path::Path;

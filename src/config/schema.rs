@@ -39,6 +39,16 @@ pub struct RigFile {
     pub network: Vec<NetworkT>,
     /// `[detector]`: training settings.
     pub detector: Option<DetectorT>,
+    /// `[measurement]`: which signals the detector reads.
+    pub measurement: Option<MeasurementT>,
+}
+
+/// `[measurement]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementT {
+    /// Displacement sensors besides the AMB axes' own (state labels such as `z3`).
+    pub extra: Option<Vec<String>>,
 }
 
 /// `[rig]`.
@@ -285,4 +295,14 @@ pub struct DetectorT {
     pub seed: Option<u64>,
     /// Whether to derive the paper's networks (default true).
     pub paper_networks: Option<bool>,
+    /// Levenberg–Marquardt error goal on the normalised MSE (default 1e-7; the paper's 1e-6).
+    pub error_goal: Option<f64>,
+    /// Unbalance mass range per disc (kg), `[low, high]`.
+    pub unbalance_mass: Option<[f64; 2]>,
+    /// Speed range (rpm), `[low, high]`.
+    pub speed_rpm: Option<[f64; 2]>,
+    /// Noise range (%), `[low, high]`.
+    pub noise_percent: Option<[f64; 2]>,
+    /// Train on the paper's single noise-free operating point (collinear inputs; an option only).
+    pub single_point: Option<bool>,
 }

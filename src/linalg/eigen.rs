@@ -36,6 +36,7 @@ pub fn eigen(a: &DMatrix<f64>, vectors: bool) -> Result<EigenDecomposition, Stri
             scale: nalgebra::DVector::zeros(0),
         });
     }
+    super::sequential();
     let (ab, bal) = balance(a).map_err(|e| e.to_string())?;
     let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| ab[(i, j)]);
     if !vectors {

@@ -1,5 +1,13 @@
 //! Dense linear algebra for the rotor models: balancing, continuous Lyapunov
 //! equations and matrix exponentials (f64, `nalgebra` at the API, `faer` kernels inside).
+//!
+//! * [`balance`](mod@balance): diagonal power-of-two scaling `A_b = D^{-1} A D` (LAPACK `dgebal`).
+//! * [`lyapunov`](mod@lyapunov): `A P + P A^T + Q = 0` by Bartels & Stewart on the real Schur
+//!   form (`schur`: Hessenberg + Francis QR as in LAPACK `dlahqr`; `sylvester`: the blocked
+//!   quasi-triangular solve), or by the sign-function iteration.
+//! * [`expm`](mod@expm): `e^A`, Van Loan's exact noise discretisation, zero-order hold.
+//!
+//! Results are deterministic: bit-identical for any rayon thread count.
 
 pub mod arnoldi;
 pub mod balance;
@@ -8,6 +16,8 @@ pub mod eigen;
 pub mod error;
 pub mod expm;
 pub mod lyapunov;
+mod schur;
+mod sylvester;
 
 pub use balance::{Balancing, balance};
 pub use eigen::{EigenDecomposition, eigen};
@@ -110,6 +120,14 @@ pub(crate) fn symmetrize(a: &mut DMatrix<f64>) {
             a[(j, i)] = v;
         }
     }
+}
+
+/// Make faer's kernels sequential. faer's eigen-solvers and matrix products split their work
+/// across threads in a way that changes the rounding with the thread count; ambfdi parallelises
+/// over independent jobs instead, so that the same inputs give bit-identical results on any
+/// number of threads. Called before every faer decomposition the pipeline uses.
+pub fn sequential() {
+    faer::set_global_parallelism(faer::Par::Seq);
 }
 
 /// Seeded test matrices shared by the unit tests of this module.

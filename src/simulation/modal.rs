@@ -33,6 +33,7 @@ impl ModalBasis {
     /// # Errors
     /// [`SimulationError::Linalg`] when the eigen-decomposition fails or V is singular.
     pub fn new(a_b: &DMatrix<f64>) -> Result<Self, SimulationError> {
+        crate::linalg::sequential();
         let n = a_b.nrows();
         let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a_b[(i, j)]);
         let evd = fa

@@ -1,0 +1,157 @@
+//! The rig file's `[detector]`, `[measurement]`, `[[network]]` and `[[fault]]` tables, turned into
+//! library settings.
+
+use super::{ConfigError, RigConfig};
+use crate::bearing::AxisId;
+use crate::diagnosis::DetectorSettings;
+use crate::fault::{Fault, FaultKind, Location};
+use crate::residual::{CorrRef, NetworkKind, NetworkSpec};
+
+fn invalid(place: impl Into<String>, msg: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid {
+        place: place.into(),
+        message: msg.into(),
+    }
+}
+
+/// Detector settings from a rig file (defaults where the tables are silent).
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming the table and key.
+pub fn detector_settings(cfg: &RigConfig) -> Result<DetectorSettings, ConfigError> {
+    let mut s = DetectorSettings::default();
+    if let Some(m) = &cfg.file.measurement {
+        s.measured_extra = m.extra.clone().unwrap_or_default();
+    }
+    if let Some(d) = &cfg.file.detector {
+        let t = &mut s.training;
+        if let Some(n) = d.samples {
+            if !(10..=1_000_000).contains(&n) {
+                return Err(invalid(
+                    "[detector]",
+                    format!("samples = {n} must be in 10..=1000000"),
+                ));
+            }
+            t.samples = n as usize;
+        }
+        if let Some(h) = d.hidden {
+            if !(1..=1000).contains(&h) {
+                return Err(invalid(
+                    "[detector]",
+                    format!("hidden = {h} must be in 1..=1000"),
+                ));
+            }
+            t.network.n_hidden = h as usize;
+        }
+        if let Some(seed) = d.seed {
+            t.seed = seed;
+            t.network.lm.seed = seed;
+            s.calibration.seed = seed;
+        }
+        if let Some(g) = d.error_goal {
+            if !(g.is_finite() && g > 0.0) {
+                return Err(invalid(
+                    "[detector]",
+                    format!("error_goal = {g} must be positive"),
+                ));
+            }
+            t.network.lm.error_goal = g;
+        }
+        if let Some(r) = d.unbalance_mass {
+            t.unbalance_mass = r;
+        }
+        if let Some(r) = d.speed_rpm {
+            t.speed_rpm = Some(r);
+        }
+        if let Some(r) = d.noise_percent {
+            t.noise_percent = r;
+        }
+        if let Some(b) = d.single_point {
+            t.single_point = b;
+        }
+        s.no_paper_networks = !d.paper_networks.unwrap_or(true);
+        t.validate()
+            .map_err(|e| invalid("[detector]", e.to_string()))?;
+    }
+    for (i, n) in cfg.file.network.iter().enumerate() {
+        let place = format!("[[network]] entry {} ({})", i + 1, n.name);
+        let parse = |txt: &str| CorrRef::parse(txt).map_err(|e| invalid(&place, e.to_string()));
+        let inputs: Result<Vec<CorrRef>, ConfigError> = n.inputs.iter().map(|x| parse(x)).collect();
+        s.user_networks.push(NetworkSpec {
+            name: n.name.clone(),
+            inputs: inputs?,
+            output: parse(&n.output)?,
+            axis: None,
+            kind: NetworkKind::User,
+        });
+    }
+    Ok(s)
+}
+
+/// The faults of the `[[fault]]` tables.
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming the entry and key.
+pub fn faults(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
+    let mut out = Vec::new();
+    for (i, f) in cfg.file.fault.iter().enumerate() {
+        let place = format!("[[fault]] entry {}", i + 1);
+        let kind = FaultKind::from_name(&f.kind).ok_or_else(|| {
+            invalid(
+                &place,
+                format!(
+                    "kind = \"{}\" is not a fault kind (sensor-gain, bias-current, amplifier-gain, shaft-stiffness, unbalance)",
+                    f.kind
+                ),
+            )
+        })?;
+        let need = |v: Option<f64>, key: &str| {
+            v.ok_or_else(|| invalid(&place, format!("key `{key}` is required")))
+        };
+        let (location, value, phase) = match kind {
+            FaultKind::SensorGain | FaultKind::BiasCurrent | FaultKind::AmplifierGain => {
+                let a = f
+                    .axis
+                    .as_deref()
+                    .ok_or_else(|| invalid(&place, "key `axis` (e.g. \"z1\") is required"))?;
+                let axis = AxisId::parse(a).ok_or_else(|| {
+                    invalid(&place, format!("axis = \"{a}\" is not an axis such as z1"))
+                })?;
+                (Location::Axis(axis), need(f.value, "value")?, 0.0)
+            }
+            FaultKind::ShaftStiffness => {
+                let e = f
+                    .element
+                    .ok_or_else(|| invalid(&place, "key `element` is required"))?;
+                if e < 1 {
+                    return Err(invalid(&place, format!("element = {e} must be >= 1")));
+                }
+                (
+                    Location::Element(e as usize - 1),
+                    need(f.value, "value")?,
+                    0.0,
+                )
+            }
+            FaultKind::Unbalance => {
+                let n = f
+                    .node
+                    .ok_or_else(|| invalid(&place, "key `node` is required"))?;
+                if n < 1 {
+                    return Err(invalid(&place, format!("node = {n} must be >= 1")));
+                }
+                (
+                    Location::Node(n as usize - 1),
+                    need(f.mass, "mass")?,
+                    f.phase_deg.unwrap_or(0.0).to_radians(),
+                )
+            }
+        };
+        out.push(Fault {
+            kind,
+            location,
+            value,
+            phase,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,265 @@
+//! Thresholds calibrated on healthy simulations at training time: the largest healthy MSD of each
+//! network over records at several noise levels and unbalance states, times a margin.
+
+use std::collections::BTreeMap;
+
+use rand::rngs::ChaCha8Rng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::DiagnosisError;
+use super::detector::{Calibration, CalibrationRecord};
+use super::msd::{WindowValues, network_msd};
+use super::record::{RecordSettings, simulate_windows};
+use super::signature::analytic_values;
+use crate::excitation::Unbalance;
+use crate::residual::{CorrRef, TrainedNetwork};
+use crate::rig::Rig;
+use crate::simulation::View;
+
+/// Settings of the calibration.
+///
+/// | name | default | unit | range |
+/// |---|---|---|---|
+/// | `rate_hz` | 10000 | Hz | > 0 |
+/// | `window_s` | 4 | s | > 0 |
+/// | `windows` | 8 | - | >= 2 |
+/// | `noise_percent` | 10, 20, 30, 40 | % | >= 0 |
+/// | `random_unbalance_records` | 4 (at 30 % noise) | - | >= 0 |
+/// | `margin` | 3 | - | >= 1 |
+/// | `floor_percent` | 0.5 | % | >= 0 |
+/// | `seed` | 1 | - | any |
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationSettings {
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// Window (s).
+    pub window_s: f64,
+    /// Windows per record.
+    pub windows: usize,
+    /// Noise levels of the nominal-unbalance records (%).
+    pub noise_percent: Vec<f64>,
+    /// Extra records at random unbalance (within the training range) and 30 % noise.
+    pub random_unbalance_records: usize,
+    /// Factor on the largest healthy MSD.
+    pub margin: f64,
+    /// Lowest threshold (%).
+    pub floor_percent: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for CalibrationSettings {
+    fn default() -> Self {
+        CalibrationSettings {
+            rate_hz: 10_000.0,
+            window_s: 4.0,
+            windows: 8,
+            noise_percent: vec![10.0, 20.0, 30.0, 40.0],
+            random_unbalance_records: 4,
+            margin: 3.0,
+            floor_percent: 0.5,
+            seed: 1,
+        }
+    }
+}
+
+impl CalibrationSettings {
+    /// Check the settings.
+    ///
+    /// # Errors
+    /// [`DiagnosisError::Settings`] naming the setting.
+    pub fn validate(&self) -> Result<(), DiagnosisError> {
+        let bad = |m: String| Err(DiagnosisError::Settings(m));
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
+            return bad(format!(
+                "calibration rate_hz = {} must be positive",
+                self.rate_hz
+            ));
+        }
+        if !(self.window_s.is_finite() && self.window_s > 0.0) {
+            return bad(format!(
+                "calibration window_s = {} must be positive",
+                self.window_s
+            ));
+        }
+        if self.windows < 2 {
+            return bad(format!(
+                "calibration windows = {} must be at least 2",
+                self.windows
+            ));
+        }
+        if self
+            .noise_percent
+            .iter()
+            .any(|p| !(p.is_finite() && *p >= 0.0))
+        {
+            return bad("calibration noise levels must be >= 0".into());
+        }
+        if !(self.margin.is_finite() && self.margin >= 1.0) {
+            return bad(format!("calibration margin = {} must be >= 1", self.margin));
+        }
+        if !(self.floor_percent.is_finite() && self.floor_percent >= 0.0) {
+            return bad(format!(
+                "calibration floor_percent = {} must be >= 0",
+                self.floor_percent
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Seed of healthy record `i` of a purpose (`0xCA11`: calibration, `0x5E1E`: selection).
+fn record_seed(seed: u64, purpose: u64, i: usize) -> u64 {
+    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ((purpose << 32) + i as u64)
+}
+
+/// A simulated healthy record: its description and its windowed correlations.
+pub struct HealthyRecord {
+    /// Noise level (%).
+    pub noise_percent: f64,
+    /// `nominal` or `random k`.
+    pub unbalance: String,
+    /// Seed of the simulation.
+    pub seed: u64,
+    /// The windows.
+    pub values: WindowValues,
+}
+
+/// Simulate healthy records: one per noise level at the rig's unbalance, and `random` more at 30 %
+/// noise with random unbalance in `unbalance_mass` (independent phases), all with seeds of
+/// `purpose`.
+///
+/// # Errors
+/// A failed simulation.
+#[allow(clippy::too_many_arguments)]
+pub fn healthy_records(
+    rig: &Rig,
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    noise_levels: &[f64],
+    random: usize,
+    unbalance_mass: [f64; 2],
+    purpose: u64,
+) -> Result<Vec<HealthyRecord>, DiagnosisError> {
+    let mut jobs: Vec<(f64, String, Vec<Unbalance>)> = noise_levels
+        .iter()
+        .map(|p| (*p, "nominal".to_string(), rig.excitation.unbalances.clone()))
+        .collect();
+    for k in 0..random {
+        let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+        rng.set_stream((purpose << 20) + k as u64);
+        let unb = rig
+            .rotor
+            .discs
+            .iter()
+            .map(|d| Unbalance {
+                node: d.node,
+                mass: unbalance_mass[0]
+                    + (unbalance_mass[1] - unbalance_mass[0]) * rng.random::<f64>(),
+                radius: rig
+                    .excitation
+                    .unbalances
+                    .iter()
+                    .find(|u| u.node == d.node)
+                    .map(|u| u.radius)
+                    .unwrap_or(0.025),
+                phase: std::f64::consts::TAU * rng.random::<f64>(),
+            })
+            .collect();
+        jobs.push((30.0, format!("random {}", k + 1), unb));
+    }
+    jobs.par_iter()
+        .enumerate()
+        .map(|(i, (noise, label, unb))| {
+            let mut r = rig.clone();
+            r.excitation.noise = r.excitation.noise.at_level(*noise);
+            r.excitation.unbalances = unb.clone();
+            let seed = record_seed(settings.seed, purpose, i);
+            let values = simulate_windows(
+                &r,
+                correlations,
+                &RecordSettings {
+                    rate_hz: settings.rate_hz,
+                    window_s: settings.window_s,
+                    windows: settings.windows,
+                    seed,
+                    view: View::True,
+                },
+            )?;
+            Ok(HealthyRecord {
+                noise_percent: *noise,
+                unbalance: label.clone(),
+                seed,
+                values,
+            })
+        })
+        .collect()
+}
+
+/// Calibrate thresholds on healthy records.
+///
+/// # Errors
+/// A failed simulation or evaluation.
+pub fn calibrate(
+    rig: &Rig,
+    networks: &[TrainedNetwork],
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    unbalance_mass: [f64; 2],
+) -> Result<Calibration, DiagnosisError> {
+    settings.validate()?;
+    let recs = healthy_records(
+        rig,
+        correlations,
+        settings,
+        &settings.noise_percent,
+        settings.random_unbalance_records,
+        unbalance_mass,
+        0xCA11,
+    )?;
+    let mut records = Vec::new();
+    for r in &recs {
+        let mut msd = BTreeMap::new();
+        for n in networks {
+            let m = network_msd(n, &r.values, 1.0).map_err(DiagnosisError::Data)?;
+            msd.insert(n.spec.name.clone(), m.msd_percent);
+        }
+        records.push(CalibrationRecord {
+            noise_percent: r.noise_percent,
+            seed: r.seed,
+            unbalance: r.unbalance.clone(),
+            msd,
+        });
+    }
+    let mut thresholds = BTreeMap::new();
+    for n in networks {
+        let worst = records
+            .iter()
+            .filter_map(|r| r.msd.get(&n.spec.name))
+            .cloned()
+            .fold(0.0, f64::max);
+        thresholds.insert(
+            n.spec.name.clone(),
+            (settings.margin * worst).max(settings.floor_percent),
+        );
+    }
+    let vals = analytic_values(rig, View::True, correlations)?;
+    let mut healthy_level = BTreeMap::new();
+    for n in networks {
+        if let Some(i) = correlations.iter().position(|c| *c == n.spec.output) {
+            healthy_level.insert(n.spec.name.clone(), vals[i]);
+        }
+    }
+    Ok(Calibration {
+        rate_hz: settings.rate_hz,
+        window_s: settings.window_s,
+        windows: settings.windows,
+        margin: settings.margin,
+        floor_percent: settings.floor_percent,
+        records,
+        thresholds,
+        healthy_level,
+    })
+}

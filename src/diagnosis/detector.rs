@@ -1,0 +1,232 @@
+//! A saved detector: networks, normalisations, definitions, calibration, signatures, the rig it
+//! was trained for (and its hash), training settings and seed, and the tool version; with a
+//! checksum so that a truncated or edited file is refused.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::signature::SignatureTable;
+use crate::residual::{CorrRef, TrainedNetwork, TrainingSettings};
+use crate::rig::fingerprint;
+use crate::simulation::View;
+
+/// The file format's name.
+pub const DETECTOR_FORMAT: &str = "ambfdi-detector";
+/// The file format's version.
+pub const DETECTOR_FORMAT_VERSION: u32 = 1;
+
+/// Errors loading a detector.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DetectorError {
+    /// Not JSON, truncated, or missing fields.
+    #[error("the detector file is corrupt or truncated: {0}")]
+    Corrupt(String),
+    /// Another format or version.
+    #[error("{0}")]
+    Format(String),
+    /// The checksum does not match the content.
+    #[error(
+        "the detector file was edited or damaged after it was written (checksum {stored} stored, {actual} computed)"
+    )]
+    Checksum {
+        /// Stored checksum.
+        stored: String,
+        /// Checksum of the content.
+        actual: String,
+    },
+    /// The detector does not fit a rig or data.
+    #[error("{0}")]
+    Mismatch(String),
+}
+
+/// One healthy calibration record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationRecord {
+    /// Noise level (%).
+    pub noise_percent: f64,
+    /// Seed of the simulation.
+    pub seed: u64,
+    /// Which unbalance it used (`nominal` or `random k`).
+    pub unbalance: String,
+    /// MSD (%) per network.
+    pub msd: BTreeMap<String, f64>,
+}
+
+/// Thresholds and what they were calibrated on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Sample rate of the calibration records (Hz); data must match it.
+    pub rate_hz: f64,
+    /// Window length (s).
+    pub window_s: f64,
+    /// Windows per record.
+    pub windows: usize,
+    /// Margin on the largest healthy MSD.
+    pub margin: f64,
+    /// Lowest threshold (%).
+    pub floor_percent: f64,
+    /// The healthy records.
+    pub records: Vec<CalibrationRecord>,
+    /// Threshold (%) per network: `max(margin * max healthy MSD, floor)`.
+    pub thresholds: BTreeMap<String, f64>,
+    /// Healthy output level per network at the nominal operating point (for the level variant).
+    pub healthy_level: BTreeMap<String, f64>,
+}
+
+/// Nominal parameters of an AMB axis (for estimates).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxisNominal {
+    /// Axis label.
+    pub axis: String,
+    /// ks (V/m).
+    pub sensor_gain: f64,
+    /// ib (A).
+    pub bias_current: f64,
+    /// kp (A/V).
+    pub amplifier_gain: f64,
+}
+
+/// A trained detector.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Detector {
+    /// [`DETECTOR_FORMAT`].
+    pub format: String,
+    /// [`DETECTOR_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// ambfdi version that wrote it.
+    pub tool_version: String,
+    /// Rig name.
+    pub rig_name: String,
+    /// Fingerprint of the rig.
+    pub rig_hash: String,
+    /// The rig file text the detector was trained on.
+    pub rig_toml: String,
+    /// Measured signals.
+    pub measured: Vec<String>,
+    /// Training settings (seed included).
+    pub training: TrainingSettings,
+    /// Wall time of the training (s).
+    pub training_seconds: f64,
+    /// Nominal parameters of the AMB axes.
+    pub axes: Vec<AxisNominal>,
+    /// Trained networks.
+    pub networks: Vec<TrainedNetwork>,
+    /// Thresholds.
+    pub calibration: Calibration,
+    /// Fault signatures, one table per view.
+    pub signatures: Vec<SignatureTable>,
+    /// Fingerprint of everything above.
+    pub checksum: String,
+}
+
+impl Detector {
+    /// The checksum of the content (the `checksum` field blank).
+    fn content_checksum(&self) -> String {
+        let mut copy = self.clone();
+        copy.checksum = String::new();
+        fingerprint(serde_json::to_string(&copy).unwrap_or_default().as_bytes())
+    }
+
+    /// Seal the detector (set the checksum).
+    pub fn seal(&mut self) {
+        self.checksum = self.content_checksum();
+    }
+
+    /// Serialise (sealed) to pretty JSON.
+    pub fn to_json(&self) -> String {
+        let mut d = self.clone();
+        d.seal();
+        let mut s = serde_json::to_string_pretty(&d).unwrap_or_default();
+        s.push('\n');
+        s
+    }
+
+    /// Parse and verify a detector file's text.
+    ///
+    /// # Errors
+    /// [`DetectorError`] for corrupt JSON, another format or version, or a checksum mismatch.
+    pub fn from_json(text: &str) -> Result<Detector, DetectorError> {
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| DetectorError::Corrupt(e.to_string()))?;
+        if v.get("format").and_then(|f| f.as_str()) != Some(DETECTOR_FORMAT) {
+            return Err(DetectorError::Format(format!(
+                "not an ambfdi detector file (expected \"format\": \"{DETECTOR_FORMAT}\")"
+            )));
+        }
+        let ver = v
+            .get("format_version")
+            .and_then(|f| f.as_u64())
+            .unwrap_or(0);
+        if ver != DETECTOR_FORMAT_VERSION as u64 {
+            return Err(DetectorError::Format(format!(
+                "detector format version {ver}; this ambfdi reads version {DETECTOR_FORMAT_VERSION}"
+            )));
+        }
+        let d: Detector =
+            serde_json::from_value(v).map_err(|e| DetectorError::Corrupt(e.to_string()))?;
+        let actual = d.content_checksum();
+        if actual != d.checksum {
+            return Err(DetectorError::Checksum {
+                stored: d.checksum.clone(),
+                actual,
+            });
+        }
+        for n in &d.networks {
+            n.model
+                .validate()
+                .map_err(|e| DetectorError::Corrupt(format!("network {}: {e}", n.spec.name)))?;
+            if n.model.n_inputs() != n.spec.inputs.len() {
+                return Err(DetectorError::Corrupt(format!(
+                    "network {}: {} inputs defined, the model takes {}",
+                    n.spec.name,
+                    n.spec.inputs.len(),
+                    n.model.n_inputs()
+                )));
+            }
+            if !d.calibration.thresholds.contains_key(&n.spec.name) {
+                return Err(DetectorError::Corrupt(format!(
+                    "network {} has no threshold",
+                    n.spec.name
+                )));
+            }
+        }
+        Ok(d)
+    }
+
+    /// Every correlation the networks read, without repetition.
+    pub fn correlations(&self) -> Vec<CorrRef> {
+        let mut v: Vec<CorrRef> = Vec::new();
+        for n in &self.networks {
+            for c in n.spec.correlations() {
+                if !v.contains(&c) {
+                    v.push(c);
+                }
+            }
+        }
+        v
+    }
+
+    /// Every channel the networks read, in first-use order.
+    pub fn channels(&self) -> Vec<String> {
+        let mut v: Vec<String> = Vec::new();
+        for c in self.correlations() {
+            for l in [c.a, c.b] {
+                if !v.contains(&l) {
+                    v.push(l);
+                }
+            }
+        }
+        v
+    }
+
+    /// The signature table of a view.
+    pub fn signature(&self, view: View) -> Option<&SignatureTable> {
+        self.signatures.iter().find(|s| s.view == view)
+    }
+
+    /// A network by name.
+    pub fn network(&self, name: &str) -> Option<&TrainedNetwork> {
+        self.networks.iter().find(|n| n.spec.name == name)
+    }
+}

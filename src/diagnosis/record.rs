@@ -1,0 +1,116 @@
+//! Simulated records reduced to windowed correlations: what calibration, the study and the tests
+//! feed the detector.
+
+use serde::{Deserialize, Serialize};
+
+use super::DiagnosisError;
+use super::msd::WindowValues;
+use crate::correlation::WindowedCorrelation;
+use crate::residual::CorrRef;
+use crate::rig::Rig;
+use crate::simulation::{RunOptions, SimulationPlan, View, run};
+
+/// How to simulate a record.
+///
+/// | name | default | unit | range |
+/// |---|---|---|---|
+/// | `rate_hz` | 10000 | Hz | > 0 |
+/// | `window_s` | 4 | s | > 0 |
+/// | `windows` | 8 | - | >= 1 |
+/// | `seed` | 1 | - | any |
+/// | `view` | true | - | true, sensor |
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RecordSettings {
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// Window (s).
+    pub window_s: f64,
+    /// Number of windows.
+    pub windows: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Measurement view.
+    pub view: View,
+}
+
+impl Default for RecordSettings {
+    fn default() -> Self {
+        RecordSettings {
+            rate_hz: 10_000.0,
+            window_s: 4.0,
+            windows: 8,
+            seed: 1,
+            view: View::True,
+        }
+    }
+}
+
+/// The channel labels of a list of correlations, in first-use order.
+pub fn channel_labels(correlations: &[CorrRef]) -> Vec<String> {
+    let mut labels: Vec<String> = Vec::new();
+    for c in correlations {
+        for l in [&c.a, &c.b] {
+            if !labels.contains(l) {
+                labels.push(l.clone());
+            }
+        }
+    }
+    labels
+}
+
+/// Channel-index pairs of correlations over `labels`.
+///
+/// # Errors
+/// [`DiagnosisError::Data`] naming a missing channel.
+pub fn channel_pairs(
+    labels: &[String],
+    correlations: &[CorrRef],
+) -> Result<Vec<(usize, usize)>, DiagnosisError> {
+    let find = |l: &str| {
+        labels
+            .iter()
+            .position(|x| x == l)
+            .ok_or_else(|| DiagnosisError::Data(format!("the data lack the channel `{l}`")))
+    };
+    correlations
+        .iter()
+        .map(|c| Ok((find(&c.a)?, find(&c.b)?)))
+        .collect()
+}
+
+/// Simulate a record of a (possibly faulty) rig and return its windowed correlations.
+///
+/// # Errors
+/// An unstable loop, bad settings, or a simulation failure.
+pub fn simulate_windows(
+    rig: &Rig,
+    correlations: &[CorrRef],
+    s: &RecordSettings,
+) -> Result<WindowValues, DiagnosisError> {
+    if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
+        return Err(DiagnosisError::Settings(format!(
+            "a record needs windows >= 1 of positive length (got {} of {} s)",
+            s.windows, s.window_s
+        )));
+    }
+    let cl = rig.closed_loop()?;
+    let labels = channel_labels(correlations);
+    let plan = SimulationPlan::new(&cl, &rig.excitation, &labels, s.view, s.rate_hz)?;
+    let window = (s.window_s * s.rate_hz).round() as u64;
+    let pairs = channel_pairs(&labels, correlations)?;
+    let mut acc = WindowedCorrelation::new(labels, pairs, window)?;
+    run(
+        &plan,
+        RunOptions {
+            seed: s.seed,
+            n_samples: window * s.windows as u64,
+            stationary_start: true,
+        },
+        &mut acc,
+        &mut |_| {},
+    )?;
+    Ok(WindowValues {
+        correlations: correlations.to_vec(),
+        rows: acc.windows.iter().map(|w| w.values.clone()).collect(),
+    })
+}

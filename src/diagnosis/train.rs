@@ -1,0 +1,209 @@
+//! Training a detector on the healthy model: equations, networks, training set, Levenberg–Marquardt,
+//! threshold calibration and signature tables, sealed into a [`Detector`].
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::DiagnosisError;
+use super::calibrate::{CalibrationSettings, calibrate, healthy_records};
+use super::detector::{AxisNominal, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION, Detector};
+use super::msd::network_msd;
+use super::signature::signature_table;
+use crate::bearing::Bearing;
+use crate::residual::{
+    AxisEquations, CorrRef, MeasurementSet, NetworkSpec, TrainingSettings, generate_training_set,
+    paper_networks, train_networks,
+};
+use crate::rig::Rig;
+use crate::simulation::View;
+
+/// Everything a detector is trained with.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DetectorSettings {
+    /// Training set and networks.
+    pub training: TrainingSettings,
+    /// Thresholds.
+    pub calibration: CalibrationSettings,
+    /// Displacement sensors besides the AMB axes'.
+    pub measured_extra: Vec<String>,
+    /// Networks defined by the user (added to the paper's).
+    pub user_networks: Vec<NetworkSpec>,
+    /// Leave out the paper's networks (only the user's).
+    pub no_paper_networks: bool,
+}
+
+/// Stages reported to a progress callback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Analytic training samples (one call per sample).
+    Samples,
+    /// Networks trained.
+    Networks,
+    /// Calibration records simulated.
+    Calibration,
+    /// Signature tables computed.
+    Signatures,
+}
+
+/// Train a detector for a rig.
+///
+/// # Errors
+/// An unstable rig, a bad network definition, or a failed training step.
+pub fn train_detector(
+    rig: &Rig,
+    rig_toml: &str,
+    settings: &DetectorSettings,
+    progress: &(dyn Fn(Stage) + Sync),
+) -> Result<Detector, DiagnosisError> {
+    let t0 = Instant::now();
+    settings.training.validate()?;
+    settings.calibration.validate()?;
+    let cl = rig.closed_loop()?;
+    cl.require_stable()?;
+    let measured = MeasurementSet::default_for(&cl, &settings.measured_extra);
+    for l in &settings.measured_extra {
+        if cl.state_index(l).is_none() {
+            return Err(DiagnosisError::Settings(format!(
+                "[measurement] extra: `{l}` is not a state of this rig"
+            )));
+        }
+    }
+    let mut specs: Vec<NetworkSpec> = Vec::new();
+    if !settings.no_paper_networks {
+        for axis in rig.amb_axes() {
+            let eqs = AxisEquations::derive(&cl, axis, &measured)?;
+            specs.extend(paper_networks(&eqs, &cl));
+        }
+    }
+    for s in &settings.user_networks {
+        if specs.iter().any(|x| x.name == s.name) {
+            return Err(DiagnosisError::Settings(format!(
+                "network name `{}` is used twice",
+                s.name
+            )));
+        }
+        specs.push(s.clone());
+    }
+    if specs.is_empty() {
+        return Err(DiagnosisError::Settings(
+            "no networks to train (the rig has no AMB axis?)".into(),
+        ));
+    }
+    for s in &specs {
+        s.validate(&cl, &measured.labels)?;
+    }
+    let mut corrs: Vec<CorrRef> = Vec::new();
+    for s in &specs {
+        for c in s.correlations() {
+            if !corrs.contains(&c) {
+                corrs.push(c);
+            }
+        }
+    }
+    let tick = || progress(Stage::Samples);
+    let ts = &settings.training;
+    let train = generate_training_set(rig, &corrs, ts, 0, ts.samples, &tick)?;
+    let validation = generate_training_set(
+        rig,
+        &corrs,
+        ts,
+        ts.samples as u64,
+        ts.validation_samples,
+        &tick,
+    )?;
+    // Several candidates per network (their own seeds); keep the one with the lowest worst-case
+    // MSD on simulated healthy windows (records distinct from the calibration's).
+    let mut candidates = Vec::new();
+    for c in 0..ts.candidates {
+        let mut s = ts.clone();
+        s.network.lm.seed = ts.network.lm.seed.wrapping_add(7919 * c as u64);
+        candidates.push(train_networks(&specs, &train, &validation, &s)?);
+    }
+    let selection = if ts.candidates > 1 {
+        healthy_records(
+            rig,
+            &corrs,
+            &settings.calibration,
+            &[30.0],
+            2,
+            ts.unbalance_mass,
+            0x5E1E,
+        )?
+    } else {
+        Vec::new()
+    };
+    let mut networks = Vec::new();
+    for (i, spec) in specs.iter().enumerate() {
+        let mut best: Option<(f64, usize)> = None;
+        for (c, cand) in candidates.iter().enumerate() {
+            let mut worst: f64 = 0.0;
+            for r in &selection {
+                let m = network_msd(&cand[i], &r.values, 1.0).map_err(DiagnosisError::Data)?;
+                worst = worst.max(m.msd_percent);
+            }
+            if best.is_none_or(|b| worst < b.0) {
+                best = Some((worst, c));
+            }
+        }
+        let (worst, c) = best.unwrap_or((f64::NAN, 0));
+        let mut n = candidates[c][i].clone();
+        debug_assert_eq!(n.spec.name, spec.name);
+        n.report.candidate = c;
+        n.report.selection_msd_percent = worst;
+        networks.push(n);
+    }
+    progress(Stage::Networks);
+    let calibration = calibrate(
+        rig,
+        &networks,
+        &corrs,
+        &settings.calibration,
+        ts.unbalance_mass,
+    )?;
+    progress(Stage::Calibration);
+    let mut signatures = Vec::new();
+    for view in [View::True, View::Sensor] {
+        signatures.push(signature_table(
+            rig,
+            view,
+            &networks,
+            &corrs,
+            &calibration.thresholds,
+        )?);
+    }
+    progress(Stage::Signatures);
+    let axes = rig
+        .amb_axes()
+        .into_iter()
+        .filter_map(|axis| {
+            rig.bearings.iter().find_map(|b| match b {
+                Bearing::Magnetic(m) if m.node == axis.node => Some(AxisNominal {
+                    axis: axis.label(),
+                    sensor_gain: m.nominal.sensor_gain,
+                    bias_current: m.nominal.bias_current,
+                    amplifier_gain: m.nominal.amplifier_gain,
+                }),
+                _ => None,
+            })
+        })
+        .collect();
+    let mut d = Detector {
+        format: DETECTOR_FORMAT.into(),
+        format_version: DETECTOR_FORMAT_VERSION,
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        rig_name: rig.name.clone(),
+        rig_hash: rig.hash(),
+        rig_toml: rig_toml.to_string(),
+        measured: measured.labels,
+        training: settings.training.clone(),
+        training_seconds: t0.elapsed().as_secs_f64(),
+        axes,
+        networks,
+        calibration,
+        signatures,
+        checksum: String::new(),
+    };
+    d.seal();
+    Ok(d)
+}

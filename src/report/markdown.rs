@@ -1,0 +1,135 @@
+//! The study as plain-text tables (terminal) and Markdown (files).
+
+use std::fmt::Write;
+
+use crate::study::{CaseResult, StudyResult, paper};
+
+fn status(r: &CaseResult) -> String {
+    let d = &r.diagnosis;
+    match d.status {
+        crate::diagnosis::Status::Healthy => "healthy".into(),
+        crate::diagnosis::Status::Fault => d
+            .faults
+            .iter()
+            .map(|f| match (f.estimate, f.unit.as_deref()) {
+                (Some(e), Some(u)) => format!("{} {} ({e:.0} {u})", f.kind.name(), f.axis),
+                _ => format!("{} {}", f.kind.name(), f.axis),
+            })
+            .collect::<Vec<_>>()
+            .join(" + "),
+        crate::diagnosis::Status::Ambiguous => format!(
+            "ambiguous: {}",
+            d.candidates
+                .iter()
+                .map(|c| c.join("+"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        ),
+    }
+}
+
+fn title(table: &str) -> &'static str {
+    match table {
+        "table3" => "Table 3: healthy, white noise 10/20/30 %",
+        "table4" => "Table 4: sensor-gain faults, 3000 rpm, 30 % noise",
+        _ => "Table 5: bias-current faults, 3000 rpm, 30 % noise",
+    }
+}
+
+fn row_label(r: &CaseResult) -> String {
+    if r.table == "table3" {
+        format!("healthy, {} % noise", r.noise_percent)
+    } else {
+        r.case.clone()
+    }
+}
+
+/// The tables for a terminal: ours and the paper's MSD side by side, with each row's diagnosis.
+pub fn study_table_text(s: &StudyResult) -> String {
+    let mut o = String::new();
+    for (table, rows) in [
+        ("table3", &s.table3),
+        ("table4", &s.table4),
+        ("table5", &s.table5),
+    ] {
+        let _ = writeln!(o, "{}  (MSD %, ours / paper)", title(table));
+        let _ = write!(o, "  {:<32}", "case");
+        for n in paper::NETWORKS {
+            let _ = write!(o, " {n:>15}");
+        }
+        let _ = writeln!(o, "  diagnosis");
+        for r in rows.iter() {
+            let _ = write!(o, "  {:<32}", row_label(r));
+            for n in paper::NETWORKS {
+                let ours = r.msd.get(n).copied().unwrap_or(f64::NAN);
+                let theirs = r.paper.get(n).copied().unwrap_or(f64::NAN);
+                let _ = write!(o, " {:>7.3}/{:<7.2}", ours, theirs);
+            }
+            let _ = writeln!(o, "  {}", status(r));
+        }
+        let _ = writeln!(o);
+    }
+    o
+}
+
+/// The whole study as Markdown.
+pub fn study_markdown(s: &StudyResult) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "# ambfdi reproduce: Silva & Pederiva, Tables 3-5\n");
+    let _ = writeln!(
+        o,
+        "ambfdi {}, seed {}, {} windows of {} s per case, {} view; training {:.2} s, study {:.2} s.\n",
+        s.version,
+        s.settings.seed,
+        s.settings.windows,
+        s.settings.window_s,
+        s.settings.view.name(),
+        s.training_seconds,
+        s.seconds
+    );
+    for (table, rows) in [
+        ("table3", &s.table3),
+        ("table4", &s.table4),
+        ("table5", &s.table5),
+    ] {
+        let _ = writeln!(o, "## {}\n", title(table));
+        let _ = write!(o, "| case |");
+        for n in paper::NETWORKS {
+            let _ = write!(o, " {n} ours | {n} paper |");
+        }
+        let _ = writeln!(o, " diagnosis |");
+        let _ = write!(o, "|---|");
+        for _ in paper::NETWORKS {
+            let _ = write!(o, "---:|---:|");
+        }
+        let _ = writeln!(o, "---|");
+        for r in rows.iter() {
+            let _ = write!(o, "| {} |", row_label(r));
+            for n in paper::NETWORKS {
+                let _ = write!(
+                    o,
+                    " {:.3} | {:.3} |",
+                    r.msd.get(n).copied().unwrap_or(f64::NAN),
+                    r.paper.get(n).copied().unwrap_or(f64::NAN)
+                );
+            }
+            let _ = writeln!(o, " {} |", status(r));
+        }
+        let _ = writeln!(o);
+    }
+    let _ = writeln!(o, "## Thresholds (%)\n");
+    let _ = writeln!(o, "| network | threshold |");
+    let _ = writeln!(o, "|---|---:|");
+    for (n, t) in &s.detector.calibration.thresholds {
+        let _ = writeln!(o, "| {n} | {t:.3} |");
+    }
+    let _ = writeln!(o, "\n## What reproduces, and why\n");
+    for a in &s.account {
+        let _ = writeln!(o, "- {a}");
+    }
+    let _ = writeln!(o, "\n## Diagnoses\n");
+    for r in s.rows() {
+        let _ = writeln!(o, "- **{}**: {}", row_label(r), r.diagnosis.text);
+    }
+    o
+}

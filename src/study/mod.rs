@@ -1,0 +1,228 @@
+//! The paper's study, end to end (`ambfdi reproduce`): train a detector on the embedded rig, then
+//! Table 3 (healthy at 10/20/30 % noise), Table 4 (sensor gain) and Table 5 (bias current), each
+//! case a seeded simulation of 8 windows of 4 s, with the published values beside ours and an
+//! account of what reproduces, computed from the results.
+
+mod account;
+pub mod paper;
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::diagnosis::{
+    Detector, DetectorSettings, Diagnosis, DiagnosisError, RecordSettings, Stage, detect,
+    simulate_windows, train_detector,
+};
+use crate::fault::{Fault, apply, format_faults, parse_fault};
+use crate::rig::Rig;
+use crate::simulation::View;
+
+/// Settings of the study.
+///
+/// | name | default | unit | range |
+/// |---|---|---|---|
+/// | `seed` | 1 | - | any |
+/// | `windows` | 8 | - | >= 2 |
+/// | `window_s` | 4 | s | > 0 |
+/// | `noise_percent` | 30 | % | >= 0 (Tables 4-5) |
+/// | `view` | true | - | the paper's |
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudySettings {
+    /// Master seed (training, calibration and every case derive from it).
+    pub seed: u64,
+    /// Windows per case.
+    pub windows: usize,
+    /// Window (s).
+    pub window_s: f64,
+    /// Noise of Tables 4 and 5 (%).
+    pub noise_percent: f64,
+    /// Measurement view.
+    pub view: View,
+}
+
+impl Default for StudySettings {
+    fn default() -> Self {
+        StudySettings {
+            seed: 1,
+            windows: 8,
+            window_s: 4.0,
+            noise_percent: 30.0,
+            view: View::True,
+        }
+    }
+}
+
+/// One row of a table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CaseResult {
+    /// `table3`, `table4` or `table5`.
+    pub table: String,
+    /// The case in the fault grammar (`healthy` for Table 3).
+    pub case: String,
+    /// Noise level (%).
+    pub noise_percent: f64,
+    /// Seed of the case's simulation.
+    pub seed: u64,
+    /// MSD (%) of the paper's four networks.
+    pub msd: BTreeMap<String, f64>,
+    /// MSD (%) of every network (y twins included).
+    pub msd_all: BTreeMap<String, f64>,
+    /// The level variant (%) of the paper's four networks.
+    pub level: BTreeMap<String, f64>,
+    /// The paper's published values.
+    pub paper: BTreeMap<String, f64>,
+    /// The diagnosis.
+    pub diagnosis: Diagnosis,
+}
+
+/// The whole study.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StudyResult {
+    /// Settings.
+    pub settings: StudySettings,
+    /// ambfdi version.
+    pub version: String,
+    /// The trained detector (networks, thresholds, signatures).
+    pub detector: Detector,
+    /// Table 3 rows.
+    pub table3: Vec<CaseResult>,
+    /// Table 4 rows.
+    pub table4: Vec<CaseResult>,
+    /// Table 5 rows.
+    pub table5: Vec<CaseResult>,
+    /// What reproduces and what does not, and why (computed from the rows).
+    pub account: Vec<String>,
+    /// Wall time of the training (s).
+    pub training_seconds: f64,
+    /// Wall time of the whole study (s).
+    pub seconds: f64,
+}
+
+impl StudyResult {
+    /// Every row of the three tables.
+    pub fn rows(&self) -> impl Iterator<Item = &CaseResult> {
+        self.table3
+            .iter()
+            .chain(self.table4.iter())
+            .chain(self.table5.iter())
+    }
+}
+
+fn case_seed(seed: u64, index: usize) -> u64 {
+    seed.wrapping_mul(0xD134_2543_DE82_EF95)
+        .wrapping_add(0x5EED_0000 + index as u64)
+}
+
+/// Run the study on a rig (the embedded reference rig for the paper's tables).
+///
+/// # Errors
+/// A failure of training or of any case's simulation.
+pub fn run_study(
+    rig: &Rig,
+    rig_toml: &str,
+    detector_settings: &DetectorSettings,
+    settings: &StudySettings,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<StudyResult, DiagnosisError> {
+    let t0 = Instant::now();
+    let mut ds = detector_settings.clone();
+    ds.training.seed = settings.seed;
+    ds.training.network.lm.seed = settings.seed;
+    ds.calibration.seed = settings.seed;
+    ds.calibration.window_s = settings.window_s;
+    ds.calibration.windows = settings.windows;
+    let detector = train_detector(rig, rig_toml, &ds, &|s| {
+        if s != Stage::Samples {
+            progress("training");
+        }
+    })?;
+    let training_seconds = t0.elapsed().as_secs_f64();
+    progress("trained");
+    type Job = (String, String, f64, Vec<Fault>, [f64; 4]);
+    let mut jobs: Vec<Job> = Vec::new();
+    for (noise, vals) in paper::TABLE3 {
+        jobs.push(("table3".into(), "healthy".into(), noise, vec![], vals));
+    }
+    for (case, vals) in paper::TABLE4.iter().chain(paper::TABLE5.iter()) {
+        let faults = parse_fault(case).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
+        let table = if case.starts_with("sensor") {
+            "table4"
+        } else {
+            "table5"
+        };
+        jobs.push((
+            table.into(),
+            format_faults(&faults),
+            settings.noise_percent,
+            faults,
+            *vals,
+        ));
+    }
+    let corrs = detector.correlations();
+    let rows: Result<Vec<CaseResult>, DiagnosisError> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(i, (table, case, noise, faults, vals))| {
+            let mut r = apply(rig, faults).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
+            r.excitation.noise = r.excitation.noise.at_level(*noise);
+            let seed = case_seed(settings.seed, i);
+            let values = simulate_windows(
+                &r,
+                &corrs,
+                &RecordSettings {
+                    rate_hz: detector.calibration.rate_hz,
+                    window_s: settings.window_s,
+                    windows: settings.windows,
+                    seed,
+                    view: settings.view,
+                },
+            )?;
+            let det = detect(&detector, &values, settings.view, settings.window_s)?;
+            let pick = |m: &BTreeMap<String, f64>| -> BTreeMap<String, f64> {
+                paper::NETWORKS
+                    .iter()
+                    .filter_map(|n| m.get(*n).map(|v| (n.to_string(), *v)))
+                    .collect()
+            };
+            progress(case);
+            Ok(CaseResult {
+                table: table.clone(),
+                case: case.clone(),
+                noise_percent: *noise,
+                seed,
+                msd: pick(&det.msd),
+                msd_all: det.msd.clone(),
+                level: pick(&det.level),
+                paper: paper::NETWORKS
+                    .iter()
+                    .zip(vals.iter())
+                    .map(|(n, v)| (n.to_string(), *v))
+                    .collect(),
+                diagnosis: det.diagnosis,
+            })
+        })
+        .collect();
+    let rows = rows?;
+    let of = |t: &str| {
+        rows.iter()
+            .filter(|r| r.table == t)
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    let (table3, table4, table5) = (of("table3"), of("table4"), of("table5"));
+    let account = account::account(&detector, &table3, &table4, &table5, settings.view);
+    Ok(StudyResult {
+        settings: settings.clone(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        detector,
+        table3,
+        table4,
+        table5,
+        account,
+        training_seconds,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}

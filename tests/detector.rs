@@ -1,0 +1,231 @@
+//! Detector: training (deterministic, accurate on held-out healthy samples), saved files, and the
+//! diagnosis of simulated healthy and faulty records (method.md sections 8-10).
+
+use std::sync::OnceLock;
+
+use ambfdi::config::{DEFAULT_RIG, detector_settings, parse};
+use ambfdi::diagnosis::{
+    Detector, DetectorError, RecordSettings, Status, detect, simulate_windows, train_detector,
+};
+use ambfdi::fault::{FaultKind, apply, parse_fault};
+use ambfdi::rig::Rig;
+use ambfdi::simulation::View;
+
+fn rig() -> Rig {
+    parse(DEFAULT_RIG, "default").unwrap().rig
+}
+
+fn detector() -> &'static Detector {
+    static D: OnceLock<Detector> = OnceLock::new();
+    D.get_or_init(|| {
+        let cfg = parse(DEFAULT_RIG, "default").unwrap();
+        let s = detector_settings(&cfg).unwrap();
+        train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap()
+    })
+}
+
+fn record(faults: &str, noise: f64, seed: u64, view: View) -> ambfdi::diagnosis::Detection {
+    let d = detector();
+    let f = if faults.is_empty() {
+        vec![]
+    } else {
+        parse_fault(faults).unwrap()
+    };
+    let mut r = apply(&rig(), &f).unwrap();
+    r.excitation.noise = r.excitation.noise.at_level(noise);
+    let v = simulate_windows(
+        &r,
+        &d.correlations(),
+        &RecordSettings {
+            seed,
+            view,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    detect(d, &v, view, 4.0).unwrap()
+}
+
+#[test]
+fn networks_predict_held_out_healthy_samples_within_0_05_percent() {
+    for n in &detector().networks {
+        let r = &n.report;
+        assert!(
+            r.validation_msd_percent < 0.05,
+            "{}: held-out MSD {} % (mse {:e}, {:?})",
+            n.spec.name,
+            r.validation_msd_percent,
+            r.mse,
+            r.termination
+        );
+    }
+}
+
+#[test]
+fn training_is_deterministic_for_a_seed() {
+    let cfg = parse(DEFAULT_RIG, "default").unwrap();
+    let mut s = detector_settings(&cfg).unwrap();
+    s.training.samples = 60;
+    s.training.validation_samples = 10;
+    s.calibration.noise_percent = vec![30.0];
+    s.calibration.random_unbalance_records = 0;
+    s.calibration.windows = 2;
+    s.calibration.window_s = 0.5;
+    let a = train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap();
+    let b = train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap();
+    for (x, y) in a.networks.iter().zip(b.networks.iter()) {
+        let px: Vec<u64> = x.model.mlp.params().iter().map(|v| v.to_bits()).collect();
+        let py: Vec<u64> = y.model.mlp.params().iter().map(|v| v.to_bits()).collect();
+        assert_eq!(px, py, "{}", x.spec.name);
+    }
+    assert_eq!(a.calibration.thresholds, b.calibration.thresholds);
+    s.training.seed = 99;
+    s.training.network.lm.seed = 99;
+    let c = train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap();
+    assert_ne!(
+        a.networks[0].model.mlp.params(),
+        c.networks[0].model.mlp.params()
+    );
+}
+
+#[test]
+fn detector_file_round_trips_and_refuses_damage() {
+    let d = detector();
+    let text = d.to_json();
+    let back = Detector::from_json(&text).unwrap();
+    assert_eq!(back.to_json(), text, "round trip");
+    for n in &d.networks {
+        let b = back.network(&n.spec.name).unwrap();
+        let x: Vec<f64> = (0..n.spec.inputs.len())
+            .map(|i| 1e-8 * (1.0 + i as f64))
+            .collect();
+        assert_eq!(n.predict(&x).to_bits(), b.predict(&x).to_bits());
+    }
+    let truncated = &text[..text.len() / 2];
+    assert!(matches!(
+        Detector::from_json(truncated),
+        Err(DetectorError::Corrupt(_))
+    ));
+    let edited = text.replacen("\"error_goal\": 1e-7", "\"error_goal\": 1e-5", 1);
+    assert_ne!(edited, text);
+    let e = Detector::from_json(&edited).unwrap_err();
+    assert!(matches!(e, DetectorError::Checksum { .. }), "{e}");
+    assert!(e.to_string().contains("edited"));
+    let other = text.replacen("ambfdi-detector", "something-else", 1);
+    assert!(matches!(
+        Detector::from_json(&other),
+        Err(DetectorError::Format(_))
+    ));
+    assert!(matches!(
+        Detector::from_json("not json"),
+        Err(DetectorError::Corrupt(_))
+    ));
+}
+
+#[test]
+fn healthy_records_raise_no_alarm() {
+    for (noise, seed) in [(10.0, 11), (20.0, 12), (30.0, 13), (30.0, 14), (20.0, 15)] {
+        let det = record("", noise, seed, View::True);
+        assert_eq!(
+            det.diagnosis.status,
+            Status::Healthy,
+            "{noise} % seed {seed}: {}",
+            det.diagnosis.text
+        );
+    }
+}
+
+#[test]
+fn sensor_gain_faults_are_found_where_they_are() {
+    let d = detector();
+    for (case, axes) in [
+        ("sensor-gain:z1=16000", vec!["z1"]),
+        ("sensor-gain:z4=16000", vec!["z4"]),
+        ("sensor-gain:z1=13000,z4=13000", vec!["z1", "z4"]),
+    ] {
+        let det = record(case, 30.0, 21, View::True);
+        for (axis, net) in [("z1", "A1c"), ("z4", "A4c")] {
+            let over = det.msd[net] > det.thresholds[net];
+            assert_eq!(
+                over,
+                axes.contains(&axis),
+                "{case}: {net} {} vs {}",
+                det.msd[net],
+                det.thresholds[net]
+            );
+        }
+        assert_eq!(
+            det.diagnosis.status,
+            Status::Fault,
+            "{case}: {}",
+            det.diagnosis.text
+        );
+        let mut got: Vec<&str> = det
+            .diagnosis
+            .faults
+            .iter()
+            .map(|f| f.axis.as_str())
+            .collect();
+        got.sort();
+        assert_eq!(got, axes, "{case}");
+        let faults = parse_fault(case).unwrap();
+        for f in &det.diagnosis.faults {
+            assert_eq!(f.kind, FaultKind::SensorGain);
+            let truth = faults
+                .iter()
+                .find(|x| x.location.to_string() == f.axis)
+                .unwrap()
+                .value;
+            let est = f.estimate.unwrap();
+            assert!(
+                (est - truth).abs() < 0.01 * truth,
+                "{case}: ks estimated {est}, true {truth}"
+            );
+        }
+    }
+    // Without faults, the y networks stay quiet too.
+    assert!(d.networks.iter().any(|n| n.spec.name == "A1cy"));
+}
+
+#[test]
+fn unbalance_change_is_not_a_sensor_or_bearing_fault() {
+    for case in [
+        "unbalance:3=0.0002@90",
+        "unbalance:1=0.0002@120",
+        "unbalance:4=0.0002@-90",
+    ] {
+        let det = record(case, 30.0, 31, View::True);
+        assert!(
+            det.diagnosis.faults.iter().all(|f| !f.kind.is_electrical()),
+            "{case}: {}",
+            det.diagnosis.text
+        );
+        assert_ne!(
+            det.diagnosis.status,
+            Status::Fault,
+            "{case}: {}",
+            det.diagnosis.text
+        );
+    }
+}
+
+#[test]
+fn bias_current_faults_are_reported_as_invisible() {
+    let det = record("bias-current:z1=0.25", 30.0, 41, View::True);
+    assert_eq!(det.diagnosis.status, Status::Healthy);
+    assert!(
+        det.diagnosis
+            .invisible_kinds
+            .contains(&FaultKind::BiasCurrent)
+    );
+    assert!(
+        det.diagnosis.text.contains("cannot see"),
+        "{}",
+        det.diagnosis.text
+    );
+    // And the sensor view: the signature table computed from the model says what is blind there.
+    let table = detector().signature(View::Sensor).unwrap();
+    assert!(table.invisible_kinds().contains(&FaultKind::SensorGain));
+    let table = detector().signature(View::True).unwrap();
+    assert!(!table.invisible_kinds().contains(&FaultKind::SensorGain));
+}
