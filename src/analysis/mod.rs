@@ -4,6 +4,7 @@
 mod campbell;
 mod covariance;
 mod harmonic;
+mod lowest;
 mod modal;
 
 pub use campbell::{CampbellPoint, CampbellResult, campbell, speed_range};
@@ -12,6 +13,7 @@ pub use harmonic::{
     UnbalanceSweep, harmonic_correlation, harmonic_state, harmonic_state_balanced,
     unbalance_response, unbalance_sweep,
 };
+pub use lowest::{LowestModes, LowestModesSettings, lowest_modes};
 pub use modal::{
     ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,
     undamped_frequencies,

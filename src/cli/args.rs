@@ -36,6 +36,16 @@ pub enum Command {
     Detect(DetectArgs),
     /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
     Reproduce(ReproduceArgs),
+    /// Measure the speed figures (model, Lyapunov, simulation, training, study) on this machine.
+    Bench(BenchArgs),
+}
+
+/// `ambfdi bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Shorter runs (skips the dense 1600-state eigen-solve and the 1000-state Lyapunov solve).
+    #[arg(long)]
+    pub quick: bool,
 }
 
 /// `ambfdi train`.

@@ -1,6 +1,7 @@
 //! Subcommands of the `ambfdi` binary.
 
 mod args;
+mod bench;
 mod detector;
 mod model;
 mod output;
@@ -27,5 +28,6 @@ pub fn run() -> Result<()> {
         Command::Equations(a) => detector::equations_cmd(a),
         Command::Detect(a) => detector::detect_cmd(a),
         Command::Reproduce(a) => study::reproduce_cmd(a),
+        Command::Bench(a) => bench::bench_cmd(a),
     }
 }

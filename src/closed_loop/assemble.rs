@@ -61,12 +61,36 @@ pub struct ClosedLoop {
     pub axes: Vec<AmbAxis>,
 }
 
-impl ClosedLoop {
-    /// Build the closed loop of a rotor on bearings at spin speed `speed` (rad/s).
+/// The closed loop's second-order structure, without the state-space matrices (no `M^{-1}`):
+/// what large models need for shift-invert eigen-solves.
+#[derive(Debug, Clone)]
+pub struct LoopStructure {
+    /// Spin speed (rad/s).
+    pub speed: f64,
+    /// Number of mechanical DOF n.
+    pub n_dof: usize,
+    /// Mass matrix.
+    pub m: DMatrix<f64>,
+    /// Damping: structural plus linear bearings.
+    pub c: DMatrix<f64>,
+    /// Stiffness: shaft plus linear bearings minus kz at AMB axes.
+    pub k: DMatrix<f64>,
+    /// Gyroscopic matrix at this speed.
+    pub g: DMatrix<f64>,
+    /// Labels of q.
+    pub dof_labels: Vec<String>,
+    /// Labels of x.
+    pub state_labels: Vec<String>,
+    /// AMB axes in state order.
+    pub axes: Vec<AmbAxis>,
+}
+
+impl LoopStructure {
+    /// Assemble M, C, K, G and the AMB axes of a rotor on bearings at spin speed `speed` (rad/s).
     ///
     /// # Errors
-    /// [`ClosedLoopError`] for bearings on missing nodes, duplicated AMBs, a singular M or a bad speed.
-    pub fn build(rotor: &Rotor, bearings: &[Bearing], speed: f64) -> Result<Self, ClosedLoopError> {
+    /// [`ClosedLoopError`] for bearings on missing nodes, duplicated AMBs or a bad speed.
+    pub fn new(rotor: &Rotor, bearings: &[Bearing], speed: f64) -> Result<Self, ClosedLoopError> {
         if !speed.is_finite() {
             return Err(ClosedLoopError::BadSpeed(speed));
         }
@@ -134,28 +158,73 @@ impl ClosedLoop {
             });
             offset += order;
         }
-        let ns = offset;
-        let m_inv = mats
-            .m
-            .clone()
-            .cholesky()
-            .ok_or(ClosedLoopError::SingularMass)?
-            .inverse();
+        let dof_labels = map.labels();
+        let mut state_labels: Vec<String> = dof_labels.clone();
+        state_labels.extend(dof_labels.iter().map(|l| format!("d{l}")));
+        for ax in &axes {
+            for s in ax.controller.state_labels() {
+                state_labels.push(format!("{s}_{}", ax.id.label()));
+            }
+        }
+        Ok(LoopStructure {
+            speed,
+            n_dof: n,
+            m: mats.m,
+            c,
+            k,
+            g,
+            dof_labels,
+            state_labels,
+            axes,
+        })
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.state_labels.len()
+    }
+
+    /// The stiffness with the controllers' feed-through `ki kp Dc ks` folded in.
+    pub fn k_effective(&self) -> DMatrix<f64> {
+        let mut k_eff = self.k.clone();
+        for ax in &self.axes {
+            let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
+            k_eff[(ax.dof, ax.dof)] -= fb;
+        }
+        k_eff
+    }
+}
+
+impl ClosedLoop {
+    /// Build the closed loop of a rotor on bearings at spin speed `speed` (rad/s).
+    ///
+    /// # Errors
+    /// [`ClosedLoopError`] for bearings on missing nodes, duplicated AMBs, a singular M or a bad speed.
+    pub fn build(rotor: &Rotor, bearings: &[Bearing], speed: f64) -> Result<Self, ClosedLoopError> {
+        Self::from_structure(LoopStructure::new(rotor, bearings, speed)?)
+    }
+
+    /// The state space of an assembled structure (paper Eq. 10-11).
+    ///
+    /// # Errors
+    /// [`ClosedLoopError::SingularMass`] when M is not positive definite.
+    pub fn from_structure(s: LoopStructure) -> Result<Self, ClosedLoopError> {
+        let n = s.n_dof;
+        let ns = s.n_states();
+        let m_inv =
+            s.m.clone()
+                .cholesky()
+                .ok_or(ClosedLoopError::SingularMass)?
+                .inverse();
         let mut a = DMatrix::zeros(ns, ns);
         for i in 0..n {
             a[(i, n + i)] = 1.0;
         }
-        // Effective stiffness including any controller feed-through Dc: f = ki kp Dc ks x.
-        let mut k_eff = k.clone();
-        for ax in &axes {
-            let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
-            k_eff[(ax.dof, ax.dof)] -= fb;
-        }
-        let mk = -(&m_inv * &k_eff);
-        let mcg = -(&m_inv * (&c + &g));
+        let mk = -(&m_inv * s.k_effective());
+        let mcg = -(&m_inv * (&s.c + &s.g));
         a.view_mut((n, 0), (n, n)).copy_from(&mk);
         a.view_mut((n, n), (n, n)).copy_from(&mcg);
-        for ax in &axes {
+        for ax in &s.axes {
             let order = ax.controller.order();
             let o = ax.state_offset;
             let fpc = ax.force_per_command();
@@ -177,27 +246,19 @@ impl ClosedLoop {
         }
         let mut b = DMatrix::zeros(ns, n);
         b.view_mut((n, 0), (n, n)).copy_from(&m_inv);
-        let dof_labels = map.labels();
-        let mut state_labels: Vec<String> = dof_labels.clone();
-        state_labels.extend(dof_labels.iter().map(|l| format!("d{l}")));
-        for ax in &axes {
-            for s in ax.controller.state_labels() {
-                state_labels.push(format!("{s}_{}", ax.id.label()));
-            }
-        }
         Ok(ClosedLoop {
-            speed,
+            speed: s.speed,
             n_dof: n,
-            m: mats.m,
-            c,
-            k,
-            g,
+            m: s.m,
+            c: s.c,
+            k: s.k,
+            g: s.g,
             a,
             b,
             m_inv,
-            dof_labels,
-            state_labels,
-            axes,
+            dof_labels: s.dof_labels,
+            state_labels: s.state_labels,
+            axes: s.axes,
         })
     }
 

@@ -4,7 +4,7 @@
 mod assemble;
 mod stability;
 
-pub use assemble::{AmbAxis, ClosedLoop};
+pub use assemble::{AmbAxis, ClosedLoop, LoopStructure};
 pub use stability::Stability;
 
 /// Errors building or checking a closed loop.

@@ -1,0 +1,248 @@
+//! The lowest modes of large models by shift-invert Arnoldi (Saad, *Numerical Methods for Large
+//! Eigenvalue Problems*, ch. 6), without forming the dense state matrix: `(A - s I)^{-1} v` is
+//! applied through the banded dynamic stiffness `D(s) = K + s (C + G) + s^2 M - sum_a ki kp ks
+//! H_a(s) e_a e_a^T` of the node-ordered DOF, `H_a` the controller's transfer function.
+
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::{AnalysisError, Mode, modes_from_pairs};
+use crate::closed_loop::LoopStructure;
+use crate::linalg::arnoldi::{ArnoldiSettings, eigs_shift_invert};
+use crate::linalg::banded::{BandedLu, BandedMatrix, dense_bandwidths};
+use crate::rotor::DofMap;
+
+/// Settings of [`lowest_modes`].
+///
+/// | name | default | unit | range |
+/// |---|---|---|---|
+/// | `n_modes` | 12 | - | >= 1 |
+/// | `shift` | -1 | 1/s | real, not an eigenvalue of a controller |
+/// | `tol` | 1e-10 | - | > 0 |
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LowestModesSettings {
+    /// Oscillatory modes wanted (Im > 0), lowest natural frequency first.
+    pub n_modes: usize,
+    /// Real shift s (the integrators of the controllers put a pole at 0, so not 0 itself).
+    pub shift: f64,
+    /// Arnoldi tolerance.
+    pub tol: f64,
+}
+
+impl Default for LowestModesSettings {
+    fn default() -> Self {
+        LowestModesSettings {
+            n_modes: 12,
+            shift: -1.0,
+            tol: 1e-10,
+        }
+    }
+}
+
+/// The lowest modes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LowestModes {
+    /// Modes sorted by damped frequency.
+    pub modes: Vec<Mode>,
+    /// Every eigenvalue found near the shift `[re, im]`.
+    pub eigenvalues: Vec<[f64; 2]>,
+    /// Half-bandwidth of the dynamic stiffness.
+    pub bandwidth: usize,
+    /// Shift-invert operator applications.
+    pub operator_applications: usize,
+    /// Thick restarts.
+    pub restarts: usize,
+}
+
+/// Node-major permutation of the DOF: `[y, phi, z, theta]` per node.
+fn node_major(map: DofMap) -> Vec<usize> {
+    (0..map.n_dof())
+        .map(|i| {
+            let (kind, node) = map.decode(i);
+            4 * node + kind.block()
+        })
+        .collect()
+}
+
+struct Operator {
+    n: usize,
+    sigma: f64,
+    perm: Vec<usize>,
+    d: BandedLu<f64>,
+    m: BandedMatrix<f64>,
+    cg_sm: BandedMatrix<f64>,
+    axes: Vec<(
+        usize,
+        usize,
+        f64,
+        f64,
+        nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+        DVector<f64>,
+        DVector<f64>,
+    )>,
+}
+
+impl Operator {
+    /// y = (A - s I)^{-1} v.
+    fn apply(&self, v: &[f64], y: &mut [f64]) -> Result<(), String> {
+        let n = self.n;
+        let s = self.sigma;
+        let (vq, rest) = v.split_at(n);
+        let vp = &rest[..n];
+        let pq: Vec<f64> = (0..n).map(|i| vq[self.inv(i)]).collect();
+        let pp: Vec<f64> = (0..n).map(|i| vp[self.inv(i)]).collect();
+        let mut t1 = vec![0.0; n];
+        let mut t2 = vec![0.0; n];
+        self.m.mul_vec(&pp, &mut t1).map_err(|e| e.to_string())?;
+        self.cg_sm
+            .mul_vec(&pq, &mut t2)
+            .map_err(|e| e.to_string())?;
+        let mut rhs: Vec<f64> = (0..n).map(|i| -t1[i] - t2[i]).collect();
+        let mut xc_solves = Vec::with_capacity(self.axes.len());
+        for (dof, off, f, _ks, lu, bc, cc) in &self.axes {
+            let k = bc.len();
+            let vx = DVector::from_column_slice(&v[*off..off + k]);
+            let w = lu
+                .solve(&vx)
+                .ok_or("singular controller block at the shift")?;
+            rhs[self.perm[*dof]] += f * cc.dot(&w);
+            xc_solves.push(w);
+        }
+        self.d.solve_in_place(&mut rhs).map_err(|e| e.to_string())?;
+        for i in 0..n {
+            let yq = rhs[self.perm[i]];
+            y[i] = yq;
+            y[n + i] = vq[i] + s * yq;
+        }
+        for ((dof, off, _f, ks, lu, bc, _cc), _) in self.axes.iter().zip(xc_solves) {
+            let k = bc.len();
+            let vx = DVector::from_column_slice(&v[*off..off + k]);
+            let r = vx - bc * (ks * y[*dof]);
+            let w = lu
+                .solve(&r)
+                .ok_or("singular controller block at the shift")?;
+            y[*off..off + k].copy_from_slice(w.as_slice());
+        }
+        Ok(())
+    }
+
+    fn inv(&self, permuted: usize) -> usize {
+        // perm maps original -> permuted; build the inverse lazily by search-free arithmetic:
+        // permuted = 4 node + block, original = block n_nodes + node.
+        let n_nodes = self.n / 4;
+        let (node, block) = (permuted / 4, permuted % 4);
+        block * n_nodes + node
+    }
+}
+
+fn banded(m: &DMatrix<f64>, perm: &[usize]) -> Result<BandedMatrix<f64>, AnalysisError> {
+    let n = m.nrows();
+    let mut p = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            p[(perm[i], perm[j])] = m[(i, j)];
+        }
+    }
+    let (kl, ku) = dense_bandwidths(&p).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    BandedMatrix::from_dense(&p, kl, ku).map_err(|e| AnalysisError::Linalg(e.to_string()))
+}
+
+/// The lowest modes of a closed loop from its structure, by shift-invert Arnoldi.
+///
+/// # Errors
+/// [`AnalysisError::Linalg`] when the shift is an eigenvalue of D or of a controller, or Arnoldi fails;
+/// [`AnalysisError::Settings`] for bad settings.
+pub fn lowest_modes(
+    s: &LoopStructure,
+    settings: &LowestModesSettings,
+) -> Result<LowestModes, AnalysisError> {
+    if settings.n_modes == 0 || !settings.shift.is_finite() || !(settings.tol > 0.0) {
+        return Err(AnalysisError::Settings(format!(
+            "lowest modes: n_modes = {}, shift = {}, tol = {} (need n_modes >= 1, finite shift, tol > 0)",
+            settings.n_modes, settings.shift, settings.tol
+        )));
+    }
+    let n = s.n_dof;
+    let map = DofMap { n_nodes: n / 4 };
+    let perm = node_major(map);
+    let sig = settings.shift;
+    let mut d = s.k_effective() + (&s.c + &s.g) * sig + &s.m * (sig * sig);
+    let mut axes = Vec::new();
+    for ax in &s.axes {
+        let k = ax.controller.order();
+        let shifted = &ax.controller.a - DMatrix::identity(k, k) * sig;
+        let lu = shifted.clone().lu();
+        let h = {
+            // H(s) = Cc (s I - Ac)^{-1} Bc = -Cc (Ac - s I)^{-1} Bc.
+            let w = lu.solve(&ax.controller.b).ok_or_else(|| {
+                AnalysisError::Linalg(format!(
+                    "the shift {sig} is a pole of the controller of {}",
+                    ax.id
+                ))
+            })?;
+            -ax.controller.c.dot(&w)
+        };
+        let f = ax.force_per_command();
+        d[(ax.dof, ax.dof)] -= f * ax.params.sensor_gain * h;
+        axes.push((
+            ax.dof,
+            ax.state_offset,
+            f,
+            ax.params.sensor_gain,
+            lu,
+            ax.controller.b.clone(),
+            ax.controller.c.clone(),
+        ));
+    }
+    let db = banded(&d, &perm)?;
+    let bandwidth = db.kl().max(db.ku());
+    let lu = db
+        .factor()
+        .map_err(|e| AnalysisError::Linalg(format!("dynamic stiffness at the shift: {e}")))?;
+    let op = Operator {
+        n,
+        sigma: sig,
+        perm: perm.clone(),
+        d: lu,
+        m: banded(&s.m, &perm)?,
+        cg_sm: banded(&(&s.c + &s.g + &s.m * sig), &perm)?,
+        axes,
+    };
+    let ns = s.n_states();
+    let mut nev = (2 * settings.n_modes + 8).min(ns - 1);
+    loop {
+        let res = eigs_shift_invert(
+            ns,
+            sig,
+            |v: &[f64], y: &mut [f64]| op.apply(v, y),
+            &ArnoldiSettings {
+                nev,
+                krylov_dim: None,
+                tol: settings.tol,
+                max_restarts: 30,
+            },
+        )
+        .map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+        let mut pairs: Vec<(Complex<f64>, DVector<Complex<f64>>)> = res
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.im > 0.0)
+            .map(|(i, l)| (*l, res.eigenvectors.column(i).into_owned()))
+            .collect();
+        if pairs.len() >= settings.n_modes || nev >= ns - 1 {
+            pairs.sort_by(|a, b| a.0.norm().total_cmp(&b.0.norm()));
+            pairs.truncate(settings.n_modes);
+            pairs.sort_by(|a, b| a.0.im.total_cmp(&b.0.im));
+            let modes = modes_from_pairs(&pairs, map, false);
+            return Ok(LowestModes {
+                modes,
+                eigenvalues: res.eigenvalues.iter().map(|l| [l.re, l.im]).collect(),
+                bandwidth,
+                operator_applications: res.operator_applications,
+                restarts: res.restarts,
+            });
+        }
+        nev = (nev * 2).min(ns - 1);
+    }
+}
