@@ -98,7 +98,6 @@ impl Operator {
             .mul_vec(&pq, &mut t2)
             .map_err(|e| e.to_string())?;
         let mut rhs: Vec<f64> = (0..n).map(|i| -t1[i] - t2[i]).collect();
-        let mut xc_solves = Vec::with_capacity(self.axes.len());
         for (dof, off, f, _ks, lu, bc, cc) in &self.axes {
             let k = bc.len();
             let vx = DVector::from_column_slice(&v[*off..off + k]);
@@ -106,7 +105,6 @@ impl Operator {
                 .solve(&vx)
                 .ok_or("singular controller block at the shift")?;
             rhs[self.perm[*dof]] += f * cc.dot(&w);
-            xc_solves.push(w);
         }
         self.d.solve_in_place(&mut rhs).map_err(|e| e.to_string())?;
         for i in 0..n {
@@ -156,7 +154,11 @@ pub fn lowest_modes(
     s: &LoopStructure,
     settings: &LowestModesSettings,
 ) -> Result<LowestModes, AnalysisError> {
-    if settings.n_modes == 0 || !settings.shift.is_finite() || !(settings.tol > 0.0) {
+    if settings.n_modes == 0
+        || !settings.shift.is_finite()
+        || settings.tol.is_nan()
+        || settings.tol <= 0.0
+    {
         return Err(AnalysisError::Settings(format!(
             "lowest modes: n_modes = {}, shift = {}, tol = {} (need n_modes >= 1, finite shift, tol > 0)",
             settings.n_modes, settings.shift, settings.tol
