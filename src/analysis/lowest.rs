@@ -98,13 +98,14 @@ impl Operator {
             .mul_vec(&pq, &mut t2)
             .map_err(|e| e.to_string())?;
         let mut rhs: Vec<f64> = (0..n).map(|i| -t1[i] - t2[i]).collect();
-        for (dof, off, f, _ks, lu, bc, cc) in &self.axes {
-            let k = bc.len();
-            let vx = DVector::from_column_slice(&v[*off..off + k]);
-            let w = lu
+        for ax in &self.axes {
+            let k = ax.bc.len();
+            let vx = DVector::from_column_slice(&v[ax.offset..ax.offset + k]);
+            let w = ax
+                .lu
                 .solve(&vx)
                 .ok_or("singular controller block at the shift")?;
-            rhs[self.perm[*dof]] += f * cc.dot(&w);
+            rhs[self.perm[ax.dof]] += ax.force * ax.cc.dot(&w);
         }
         self.d.solve_in_place(&mut rhs).map_err(|e| e.to_string())?;
         for i in 0..n {
@@ -112,14 +113,15 @@ impl Operator {
             y[i] = yq;
             y[n + i] = vq[i] + s * yq;
         }
-        for ((dof, off, _f, ks, lu, bc, _cc), _) in self.axes.iter().zip(xc_solves) {
-            let k = bc.len();
-            let vx = DVector::from_column_slice(&v[*off..off + k]);
-            let r = vx - bc * (ks * y[*dof]);
-            let w = lu
+        for ax in &self.axes {
+            let k = ax.bc.len();
+            let vx = DVector::from_column_slice(&v[ax.offset..ax.offset + k]);
+            let r = vx - &ax.bc * (ax.ks * y[ax.dof]);
+            let w = ax
+                .lu
                 .solve(&r)
                 .ok_or("singular controller block at the shift")?;
-            y[*off..off + k].copy_from_slice(w.as_slice());
+            y[ax.offset..ax.offset + k].copy_from_slice(w.as_slice());
         }
         Ok(())
     }
@@ -186,15 +188,15 @@ pub fn lowest_modes(
         };
         let f = ax.force_per_command();
         d[(ax.dof, ax.dof)] -= f * ax.params.sensor_gain * h;
-        axes.push((
-            ax.dof,
-            ax.state_offset,
-            f,
-            ax.params.sensor_gain,
+        axes.push(AxisBlock {
+            dof: ax.dof,
+            offset: ax.state_offset,
+            force: f,
+            ks: ax.params.sensor_gain,
             lu,
-            ax.controller.b.clone(),
-            ax.controller.c.clone(),
-        ));
+            bc: ax.controller.b.clone(),
+            cc: ax.controller.c.clone(),
+        });
     }
     let db = banded(&d, &perm)?;
     let bandwidth = db.kl().max(db.ku());
