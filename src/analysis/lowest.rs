@@ -71,15 +71,18 @@ struct Operator {
     d: BandedLu<f64>,
     m: BandedMatrix<f64>,
     cg_sm: BandedMatrix<f64>,
-    axes: Vec<(
-        usize,
-        usize,
-        f64,
-        f64,
-        nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-        DVector<f64>,
-        DVector<f64>,
-    )>,
+    axes: Vec<AxisBlock>,
+}
+
+/// One controller in the operator: its DOF, state offset, ki kp, ks, `(Ac - s I)` factored, Bc, Cc.
+struct AxisBlock {
+    dof: usize,
+    offset: usize,
+    force: f64,
+    ks: f64,
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    bc: DVector<f64>,
+    cc: DVector<f64>,
 }
 
 impl Operator {
