@@ -308,15 +308,13 @@ fn refined(per: usize) -> String {
         } else if t.starts_with('[') {
             in_nodes = false;
         }
-        if in_nodes && t.starts_with("node = ") {
-            if let Some(n) = t[7..]
-                .split_whitespace()
-                .next()
-                .and_then(|s| s.parse::<usize>().ok())
-            {
-                out.push_str(&format!("node = {}\n", (n - 1) * per + 1));
-                continue;
-            }
+        let node = t
+            .strip_prefix("node = ")
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|s| s.parse::<usize>().ok());
+        if let (true, Some(n)) = (in_nodes, node) {
+            out.push_str(&format!("node = {}\n", (n - 1) * per + 1));
+            continue;
         }
         if t.starts_with("length = 0.15") {
             out.push_str(&format!("length = {}\n", 0.15 / per as f64));
