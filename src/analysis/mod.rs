@@ -4,6 +4,7 @@
 mod campbell;
 mod covariance;
 mod harmonic;
+mod injection;
 mod lowest;
 mod modal;
 
@@ -13,6 +14,7 @@ pub use harmonic::{
     UnbalanceSweep, harmonic_correlation, harmonic_state, harmonic_state_balanced,
     unbalance_response, unbalance_sweep,
 };
+pub use injection::{InjectionDesign, design_injection, zoh_factor};
 pub use lowest::{LowestModes, LowestModesSettings, lowest_modes};
 pub use modal::{
     ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,

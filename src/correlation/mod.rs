@@ -2,7 +2,9 @@
 //! correlations by FFT (paper Eq. 12; method.md section 6).
 
 mod lagged;
+mod spectra;
 mod window;
 
 pub use lagged::{direct as lagged_correlation_direct, lagged_correlation};
+pub use spectra::{LineSpectra, LineSpectrumSink};
 pub use window::{WindowCorrelations, WindowedCorrelation};

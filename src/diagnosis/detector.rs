@@ -116,6 +116,9 @@ pub struct Detector {
     pub calibration: Calibration,
     /// Fault signatures, one table per view.
     pub signatures: Vec<SignatureTable>,
+    /// Active diagnosis by test-signal injection, when the detector was trained with it.
+    #[serde(default)]
+    pub active: Option<super::active::ActiveDetector>,
     /// Fingerprint of everything above.
     pub checksum: String,
 }

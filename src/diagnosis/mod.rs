@@ -1,6 +1,7 @@
 //! Detection and diagnosis: the MSD index, thresholds calibrated on healthy simulations, the fault
 //! signature table, isolation, and saved detectors (method.md sections 8-10).
 
+pub mod active;
 mod calibrate;
 mod detect;
 mod detector;
@@ -44,6 +45,9 @@ pub enum DiagnosisError {
     /// A detector file problem.
     #[error(transparent)]
     Detector(#[from] DetectorError),
+    /// An analysis failure.
+    #[error(transparent)]
+    Analysis(#[from] crate::analysis::AnalysisError),
     /// Bad settings.
     #[error("{0}")]
     Settings(String),

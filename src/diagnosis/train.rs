@@ -31,6 +31,8 @@ pub struct DetectorSettings {
     pub user_networks: Vec<NetworkSpec>,
     /// Leave out the paper's networks (only the user's).
     pub no_paper_networks: bool,
+    /// Test signals for active diagnosis (beyond the paper); none by default.
+    pub injection: Option<crate::excitation::InjectionSettings>,
 }
 
 /// Stages reported to a progress callback.
@@ -172,6 +174,16 @@ pub fn train_detector(
             &calibration.thresholds,
         )?);
     }
+    let active = match &settings.injection {
+        Some(inj) => Some(super::active::build_active(
+            rig,
+            inj,
+            settings.calibration.rate_hz,
+            settings.calibration.window_s,
+            settings.calibration.seed,
+        )?),
+        None => None,
+    };
     progress(Stage::Signatures);
     let axes = rig
         .amb_axes()
@@ -202,6 +214,7 @@ pub fn train_detector(
         networks,
         calibration,
         signatures,
+        active,
         checksum: String::new(),
     };
     d.seal();

@@ -1,8 +1,10 @@
 //! Excitation of the rotor: rotating unbalance and white-noise forces (method.md section 5).
 
+pub mod injection;
 mod noise;
 mod unbalance;
 
+pub use injection::{InjectionSettings, SignalKind, TestSignal};
 pub use noise::{Noise, force_intensity};
 pub use unbalance::{Unbalance, unbalance_forces};
 

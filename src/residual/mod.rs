@@ -1,6 +1,7 @@
 //! Residual generators: compatibility equations derived from the closed-loop structure (paper
 //! Eq. 13), the networks of paper Table 1 that map their unmeasured terms, and the training set.
 
+pub mod active;
 mod equation;
 mod equations;
 mod measurement;

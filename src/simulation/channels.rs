@@ -40,10 +40,16 @@ impl View {
 /// One output channel `y = sum w_i x_i`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Channel {
-    /// Label (a state label such as `z1`, `dz1`, `xc3_z1`, or `u_z1` for the amplifier command).
+    /// Label: a state label such as `z1`, `dz1`, `xc3_z1`; `u_z1` the amplifier command (controller
+    /// output, V); `i_z1` the coil-current perturbation `kp (u + d)` (A); `d_z1` the injected test
+    /// signal (V).
     pub label: String,
     /// Non-zero weights on states.
     pub weights: Vec<(usize, f64)>,
+    /// The part of an injected test signal in the channel: `(signal index, gain)`; `d_<axis>`
+    /// records the signal (gain 1), `i_<axis>` the coil current `kp (u + d)` (gain kp).
+    #[serde(default)]
+    pub injected: Option<(usize, f64)>,
 }
 
 /// The default channels: y and z at every node, the velocities of the bearing axes, and every
@@ -76,6 +82,19 @@ pub fn build_channels(
     labels: &[String],
     view: View,
 ) -> Result<Vec<Channel>, SimulationError> {
+    build_channels_injected(cl, labels, view, &[])
+}
+
+/// As [`build_channels`], with `d_<axis>` channels for the injected test signals of `injected`.
+///
+/// # Errors
+/// [`SimulationError::Channel`] for an unknown label, a duplicate, or `d_` of an axis without a signal.
+pub fn build_channels_injected(
+    cl: &ClosedLoop,
+    labels: &[String],
+    view: View,
+    injected: &[crate::bearing::AxisId],
+) -> Result<Vec<Channel>, SimulationError> {
     let mut out: Vec<Channel> = Vec::new();
     for label in labels {
         if out.iter().any(|c| &c.label == label) {
@@ -83,7 +102,37 @@ pub fn build_channels(
                 "channel `{label}` is listed twice"
             )));
         }
-        let weights = if let Some(axis) = label.strip_prefix("u_") {
+        if let Some(axis) = label.strip_prefix("d_") {
+            let idx = injected
+                .iter()
+                .position(|a| a.label() == axis)
+                .ok_or_else(|| {
+                    SimulationError::Channel(format!(
+                        "`{label}`: no test signal is injected into `{axis}` (injected: {})",
+                        if injected.is_empty() {
+                            "none".to_string()
+                        } else {
+                            injected
+                                .iter()
+                                .map(|a| a.label())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        }
+                    ))
+                })?;
+            out.push(Channel {
+                label: label.clone(),
+                weights: vec![],
+                injected: Some((idx, 1.0)),
+            });
+            continue;
+        }
+        let mut injected_part = None;
+        let weights = if let Some(axis) = label
+            .strip_prefix("u_")
+            .or_else(|| label.strip_prefix("i_"))
+        {
+            let current = label.starts_with("i_");
             let ax = cl
                 .axes
                 .iter()
@@ -101,6 +150,14 @@ pub fn build_channels(
                 .collect();
             if ax.controller.d != 0.0 {
                 w.push((ax.dof, ax.controller.d * ax.params.sensor_gain));
+            }
+            if current {
+                let kp = ax.params.amplifier_gain;
+                w.iter_mut().for_each(|(_, v)| *v *= kp);
+                injected_part = injected
+                    .iter()
+                    .position(|a| a.label() == axis)
+                    .map(|i| (i, kp));
             }
             w
         } else {
@@ -131,6 +188,7 @@ pub fn build_channels(
         out.push(Channel {
             label: label.clone(),
             weights,
+            injected: injected_part,
         });
     }
     Ok(out)

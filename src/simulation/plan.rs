@@ -6,13 +6,14 @@ use nalgebra::{Complex, DMatrix};
 use serde::{Deserialize, Serialize};
 
 use super::SimulationError;
-use super::channels::{Channel, View, build_channels};
+use super::channels::{Channel, View, build_channels_injected};
 use super::discretise::{Discretisation, psd_factor};
 use super::modal::ModalBasis;
 use super::stepper::BlockStepper;
 use crate::analysis::{lyapunov_solver, noise_input, unbalance_response, unit_noise_covariance};
 use crate::closed_loop::ClosedLoop;
 use crate::excitation::Excitation;
+use crate::excitation::TestSignal;
 
 /// Relative eigenvalue cutoff of the stationary-start factor of P_noise.
 pub const NOISE_RANK_CUTOFF: f64 = 1e-13;
@@ -70,6 +71,13 @@ pub struct SimulationPlan {
     pub omega: f64,
     /// Figures of merit.
     pub info: PlanInfo,
+    /// Test signals added to the amplifier commands (their values are the last inputs of the stepper).
+    pub signals: Vec<TestSignal>,
+    /// Known-input matrix `Gamma_d` (balanced, n x n_signals).
+    pub gamma_b: DMatrix<f64>,
+    /// Periodic steady state of the test signals at t = 0 (balanced): `x_b(0) = sum_m Re(X_m)`,
+    /// `X_m = (e^{j w_m h} I - Phi_b)^{-1} Gamma_d D_m` (exact for held inputs).
+    pub periodic_start_b: nalgebra::DVector<f64>,
 }
 
 impl SimulationPlan {
@@ -84,6 +92,22 @@ impl SimulationPlan {
         view: View,
         rate_hz: f64,
     ) -> Result<Self, SimulationError> {
+        Self::with_injection(cl, excitation, labels, view, rate_hz, &[])
+    }
+
+    /// A plan with known test signals added to the amplifier commands of their axes
+    /// (`i = kp (u + d)`, d held over each sample: `x_{k+1} = Phi x_k + Gamma_d d_k`).
+    ///
+    /// # Errors
+    /// As [`SimulationPlan::new`]; a signal on an axis that is not an AMB axis, or at another rate.
+    pub fn with_injection(
+        cl: &ClosedLoop,
+        excitation: &Excitation,
+        labels: &[String],
+        view: View,
+        rate_hz: f64,
+        signals: &[TestSignal],
+    ) -> Result<Self, SimulationError> {
         if !(rate_hz.is_finite() && rate_hz > 0.0) {
             return Err(SimulationError::Settings(format!(
                 "rate = {rate_hz} Hz must be finite and positive"
@@ -92,7 +116,16 @@ impl SimulationPlan {
         cl.require_stable()?;
         let h = 1.0 / rate_hz;
         let n = cl.n_states();
-        let channels = build_channels(cl, labels, view)?;
+        let injected: Vec<crate::bearing::AxisId> = signals.iter().map(|s| s.axis).collect();
+        for s in signals {
+            if (s.rate_hz - rate_hz).abs() > 1e-9 * rate_hz {
+                return Err(SimulationError::Settings(format!(
+                    "the test signal of {} is designed for {} Hz, the simulation runs at {rate_hz} Hz",
+                    s.axis, s.rate_hz
+                )));
+            }
+        }
+        let channels = build_channels_injected(cl, labels, view, &injected)?;
         let w = excitation.noise.intensity();
         let q = noise_input(cl, w);
         let disc = Discretisation::new(&cl.a, &q, h)?;
@@ -132,7 +165,34 @@ impl SimulationPlan {
             .iter()
             .map(|ch| ch.weights.iter().map(|&(i, wgt)| x[i] * wgt).sum())
             .collect();
-        let stepper = BlockStepper::new(&basis, h, &qd_factor_b, &c_b);
+        // Known inputs: Gamma_d = int_0^h e^{A_b s} ds D^-1 b_d for each injected axis.
+        let mut b_d = DMatrix::zeros(n, signals.len());
+        for (j, s) in signals.iter().enumerate() {
+            let ax = cl.axis(s.axis).ok_or_else(|| {
+                SimulationError::Settings(format!(
+                    "test signal on `{}`, which is not an AMB axis",
+                    s.axis
+                ))
+            })?;
+            let col = cl.command_input(ax);
+            for i in 0..n {
+                b_d[(i, j)] = col[i] / d[i];
+            }
+        }
+        let gamma_b = if signals.is_empty() {
+            DMatrix::zeros(n, 0)
+        } else {
+            crate::linalg::zoh_input(&disc.a_b, &b_d, h)
+                .map_err(|e| SimulationError::Linalg(e.to_string()))?
+        };
+        let r = qd_factor_b.ncols();
+        let mut inputs = DMatrix::zeros(n, r + signals.len());
+        inputs.view_mut((0, 0), (n, r)).copy_from(&qd_factor_b);
+        inputs
+            .view_mut((0, r), (n, signals.len()))
+            .copy_from(&gamma_b);
+        let stepper = BlockStepper::new(&basis, h, &inputs, &c_b);
+        let periodic_start_b = periodic_start(&disc.phi_b, &gamma_b, signals)?;
         let info = PlanInfo {
             rate_hz,
             n_states: n,
@@ -156,6 +216,9 @@ impl SimulationPlan {
             harmonic,
             omega: cl.speed,
             info,
+            signals: signals.to_vec(),
+            gamma_b,
+            periodic_start_b,
         })
     }
 
@@ -220,4 +283,54 @@ fn truncated_noise_factor(
         e.eigenvectors[(r, i)] * e.eigenvalues[i].sqrt()
     });
     (l, err)
+}
+
+/// The periodic steady state at t = 0 of `x_{k+1} = Phi x_k + Gamma d_k` for periodic inputs.
+fn periodic_start(
+    phi: &DMatrix<f64>,
+    gamma: &DMatrix<f64>,
+    signals: &[TestSignal],
+) -> Result<nalgebra::DVector<f64>, SimulationError> {
+    use nalgebra::Complex;
+    let n = phi.nrows();
+    let mut x0 = nalgebra::DVector::zeros(n);
+    for (j, s) in signals.iter().enumerate() {
+        let np = s.period();
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let fft = planner.plan_fft_forward(np);
+        let mut input = s.waveform.clone();
+        let mut spec = fft.make_output_vec();
+        fft.process(&mut input, &mut spec)
+            .map_err(|e| SimulationError::Settings(format!("test signal transform: {e}")))?;
+        let peak = spec.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        for (m, coef) in spec.iter().enumerate() {
+            if coef.norm() <= 1e-12 * peak {
+                continue;
+            }
+            // d_k = sum_m Re(D_m e^{j 2 pi m k / N}); DC and Nyquist carry half weight.
+            let edge = m == 0 || (np % 2 == 0 && m == np / 2);
+            let d = *coef
+                * if edge {
+                    1.0 / np as f64
+                } else {
+                    2.0 / np as f64
+                };
+            let z = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * m as f64 / np as f64);
+            let mat = DMatrix::from_fn(n, n, |r, c| {
+                let e = if r == c { z } else { Complex::new(0.0, 0.0) };
+                e - Complex::new(phi[(r, c)], 0.0)
+            });
+            let rhs = nalgebra::DVector::from_fn(n, |r, _| Complex::new(gamma[(r, j)], 0.0) * d);
+            let x = mat.lu().solve(&rhs).ok_or_else(|| {
+                SimulationError::Linalg(format!(
+                    "no periodic steady state at bin {m} of the test signal of {}",
+                    s.axis
+                ))
+            })?;
+            for r in 0..n {
+                x0[r] += x[r].re;
+            }
+        }
+    }
+    Ok(x0)
 }

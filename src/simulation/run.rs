@@ -120,17 +120,24 @@ pub fn run(
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
     let mut stepper = plan.stepper.clone();
     let n = plan.info.n_states;
-    if options.stationary_start && plan.p_noise_factor_b.ncols() > 0 {
+    if options.stationary_start {
+        // Stationary start: a draw from the noise covariance plus the periodic steady state of
+        // the test signals (the unbalance is superposed analytically).
+        let mut x0 = plan.periodic_start_b.clone();
         let r0 = plan.p_noise_factor_b.ncols();
-        let eta: Vec<f64> = (0..r0).map(|_| StandardNormal.sample(&mut rng)).collect();
-        let x0 = &plan.p_noise_factor_b * nalgebra::DVector::from_vec(eta);
+        if r0 > 0 {
+            let eta: Vec<f64> = (0..r0).map(|_| StandardNormal.sample(&mut rng)).collect();
+            x0 += &plan.p_noise_factor_b * nalgebra::DVector::from_vec(eta);
+        }
         stepper.set_state(&plan.basis, x0.as_slice());
     } else {
         stepper.set_state(&plan.basis, &vec![0.0; n]);
     }
     let nch = plan.channels.len();
-    let r = stepper.noise_rank();
-    let mut eta = vec![0.0; r * BLOCK];
+    let n_in = stepper.noise_rank();
+    let n_sig = plan.signals.len();
+    let r = n_in - n_sig;
+    let mut eta = vec![0.0; n_in * BLOCK];
     let mut y = vec![0.0; nch * BLOCK];
     let mut cos = vec![0.0; BLOCK];
     let mut sin = vec![0.0; BLOCK];
@@ -139,8 +146,20 @@ pub fn run(
     let mut k0 = 0u64;
     while k0 < options.n_samples {
         let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
-        for e in eta[..r * b].iter_mut() {
-            *e = StandardNormal.sample(&mut rng);
+        if n_sig == 0 {
+            for e in eta[..r * b].iter_mut() {
+                *e = StandardNormal.sample(&mut rng);
+            }
+        } else {
+            for s in 0..b {
+                let col = &mut eta[s * n_in..(s + 1) * n_in];
+                for e in col[..r].iter_mut() {
+                    *e = StandardNormal.sample(&mut rng);
+                }
+                for (j, sig) in plan.signals.iter().enumerate() {
+                    col[r + j] = sig.value(k0 + s as u64);
+                }
+            }
         }
         stepper.block(b, &eta, &mut y);
         // Unbalance response, superposed analytically: Re(Y e^{j w t}); the phase is computed
@@ -160,6 +179,14 @@ pub fn run(
             let (a, bb) = (hr[ch], hi[ch]);
             for i in 0..b {
                 row[i] += a * cos[i] - bb * sin[i];
+            }
+        }
+        for (ch, c) in plan.channels.iter().enumerate() {
+            if let Some((j, gain)) = c.injected {
+                let sig = &plan.signals[j];
+                for i in 0..b {
+                    y[ch * b + i] += gain * sig.value(k0 + i as u64);
+                }
             }
         }
         sink.accept_block(k0, plan.info.rate_hz, b, &y[..nch * b])?;
