@@ -63,7 +63,11 @@ fn free_free_first_three_within_0_1_percent() {
     let mats = rotor.matrices();
     let f = per_plane(&undamped_frequencies(&mats.m, &mats.k).unwrap());
     // Two rigid-body modes per plane (zero up to round-off, relative to the first bending mode).
-    assert!(f[0] < 1e-4 * f[2] && f[1] < 1e-4 * f[2], "rigid-body modes {:?}", &f[..3]);
+    assert!(
+        f[0] < 1e-4 * f[2] && f[1] < 1e-4 * f[2],
+        "rigid-body modes {:?}",
+        &f[..3]
+    );
     for (i, bl) in [4.730040745, 7.853204624, 10.995607838].iter().enumerate() {
         let want = (bl / L).powi(2) * sqrt_ei_over_rho_a() / (2.0 * std::f64::consts::PI);
         let got = f[i + 2];
