@@ -4,7 +4,7 @@
 //!
 //! The modules follow the pipeline, with arrows one way:
 //! `rotor -> bearing -> controller -> closed_loop -> excitation -> analysis / simulation ->
-//! correlation -> neural -> residual -> fault -> diagnosis`; `config` and the reports sit on top.
+//! correlation -> neural -> residual -> fault -> diagnosis`; `config`, the reports and the plots sit on top.
 #![warn(missing_docs)]
 
 pub mod linalg;
@@ -42,3 +42,5 @@ pub mod io;
 pub mod study;
 
 pub mod report;
+
+pub mod plot;
