@@ -36,6 +36,35 @@ pub enum Command {
     Detect(DetectArgs),
     /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
     Reproduce(ReproduceArgs),
+    /// Figures and an HTML page: the rig, its modes, its detector and (with --data) a diagnosis.
+    Report(ReportArgs),
+}
+
+/// `ambfdi report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    pub config: ConfigArg,
+    /// A detector written by `ambfdi train` (its rig is used when --config is absent); one is
+    /// trained for the report when absent.
+    #[arg(long, value_name = "D.json")]
+    pub detector: Option<std::path::PathBuf>,
+    /// A record (CSV in the `simulate` format) to diagnose and show.
+    #[arg(long, value_name = "F.csv")]
+    pub data: Option<std::path::PathBuf>,
+    /// Measurement view of the record's bearing displacements (and of the simulated ones):
+    /// `true` or `sensor`.
+    #[arg(long, default_value = "true")]
+    pub view: String,
+    /// Window length (s) for the record; the calibration window when absent.
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    pub window: Option<f64>,
+    /// Seed of the short simulations shown (and of the training, when one is trained).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory: index.html and every figure as SVG and PNG.
+    #[arg(long, value_name = "DIR")]
+    pub out: std::path::PathBuf,
 }
 
 /// `ambfdi train`.
@@ -111,6 +140,9 @@ pub struct ReproduceArgs {
     /// Save the trained detector to this file as well.
     #[arg(long, value_name = "D.json")]
     pub save_detector: Option<std::path::PathBuf>,
+    /// Write the report (index.html and every figure as SVG and PNG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<std::path::PathBuf>,
 }
 
 /// `ambfdi covariance`.

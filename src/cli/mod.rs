@@ -5,6 +5,7 @@ mod detector;
 mod model;
 mod output;
 mod progress;
+mod report;
 mod signals;
 mod study;
 
@@ -27,5 +28,6 @@ pub fn run() -> Result<()> {
         Command::Equations(a) => detector::equations_cmd(a),
         Command::Detect(a) => detector::detect_cmd(a),
         Command::Reproduce(a) => study::reproduce_cmd(a),
+        Command::Report(a) => report::report_cmd(a),
     }
 }

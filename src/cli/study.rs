@@ -35,6 +35,10 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
             a.windows
         );
     }
+    if let Some(dir) = &a.report {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--report {}: cannot create the directory", dir.display()))?;
+    }
     let cfg = config::load(None)?;
     let ds = config::detector_settings(&cfg)?;
     let settings = StudySettings {
@@ -72,6 +76,9 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
     }
     if let Some(p) = &a.save_detector {
         write_atomic(p, result.detector.to_json().as_bytes())?;
+    }
+    if let Some(dir) = &a.report {
+        super::report::study_report(&cfg, &result, dir)?;
     }
     if a.json {
         print!("{}", json_text(&v));

@@ -4,7 +4,8 @@ use std::fmt::Write;
 
 use crate::study::{CaseResult, StudyResult, paper};
 
-fn status(r: &CaseResult) -> String {
+/// A row's diagnosis in a few words.
+pub(crate) fn status(r: &CaseResult) -> String {
     let d = &r.diagnosis;
     match d.status {
         crate::diagnosis::Status::Healthy => "healthy".into(),
@@ -28,7 +29,8 @@ fn status(r: &CaseResult) -> String {
     }
 }
 
-fn title(table: &str) -> &'static str {
+/// The title of a table of the study.
+pub(crate) fn title(table: &str) -> &'static str {
     match table {
         "table3" => "Table 3: healthy, white noise 10/20/30 %",
         "table4" => "Table 4: sensor-gain faults, 3000 rpm, 30 % noise",
@@ -36,7 +38,8 @@ fn title(table: &str) -> &'static str {
     }
 }
 
-fn row_label(r: &CaseResult) -> String {
+/// A row's label (the noise for Table 3, the case otherwise).
+pub(crate) fn row_label(r: &CaseResult) -> String {
     if r.table == "table3" {
         format!("healthy, {} % noise", r.noise_percent)
     } else {
