@@ -144,14 +144,11 @@ impl Draw for HeatDraw {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
         let (w, h) = area.dim_in_pixel();
         let (w, h) = (w as i32, h as i32);
-        let label_w = 8
-            + (self
-                .rows
-                .iter()
-                .map(|r| r.chars().count())
-                .max()
-                .unwrap_or(10) as i32)
-                * 9;
+        let row_style = text_at(TICK - 2.0, HPos::Right, VPos::Center);
+        let mut label_w = 60;
+        for r in &self.rows {
+            label_w = label_w.max(area.estimate_text_size(r, &row_style)?.0 as i32 + 12);
+        }
         let left = 40 + label_w;
         let bar_w = 175;
         let gap = 36;
@@ -163,7 +160,13 @@ impl Draw for HeatDraw {
         let cw = (panel_w / nc).max(8);
         let rh = ((bottom - top) / self.rows.len() as i32).max(8);
         let bottom = top + rh * self.rows.len() as i32;
-        let cell_font = if cw >= 52 { SMALL } else { SMALL - 3.0 };
+        let cell_font = if cw >= 56 {
+            SMALL
+        } else if cw >= 44 {
+            SMALL - 1.5
+        } else {
+            SMALL - 4.0
+        };
         // Row labels and the rotated row description.
         area.draw(&Text::new(
             FAULT_LABEL,
@@ -176,7 +179,7 @@ impl Draw for HeatDraw {
             area.draw(&Text::new(
                 r.clone(),
                 (left - 8, top + rh * i as i32 + rh / 2),
-                text_at(TICK - 2.0, HPos::Right, VPos::Center),
+                row_style.clone(),
             ))?;
         }
         let mut x_end = left;

@@ -11,7 +11,7 @@ use crate::bearing::Bearing;
 use crate::diagnosis::Detector;
 use crate::fault::{Fault, FaultKind, Location, apply, format_faults};
 use crate::plot::{
-    BearingChannels, CampbellOptions, Figure, MsdCase, MsdPanel, Trace, campbell_figure,
+    BearingChannels, CampbellOptions, Figure, MsdCase, MsdPanel, PlotError, Trace, campbell_figure,
     mode_shapes_figure, msd_bars_figure, orbits_figure, signals_figure, signature_figure,
     unbalance_figure,
 };
@@ -31,7 +31,7 @@ pub struct ModelData {
     pub modal: ModalResult,
     /// Unbalance response at the bearing axes.
     pub sweep: UnbalanceSweep,
-    /// The y and z channels of each magnetic bearing.
+    /// The y and z channels of each bearing.
     pub bearings: Vec<BearingChannels>,
     /// The simulated healthy record and the comparison record (faulty, or the user's data).
     pub traces: Vec<Trace>,
@@ -41,16 +41,14 @@ pub struct ModelData {
     pub options: CampbellOptions,
 }
 
-/// The y and z labels of every magnetic bearing, in rig order.
+/// The y and z displacement labels at every bearing (magnetic or not), in rig order.
 pub fn bearing_channels(rig: &Rig) -> Vec<BearingChannels> {
     let mut out: Vec<BearingChannels> = Vec::new();
     for b in &rig.bearings {
-        if let Bearing::Magnetic(m) = b {
-            let n = m.node + 1;
-            let pair = (format!("y{n}"), format!("z{n}"));
-            if !out.contains(&pair) {
-                out.push(pair);
-            }
+        let n = b.node() + 1;
+        let pair = (format!("y{n}"), format!("z{n}"));
+        if !out.contains(&pair) {
+            out.push(pair);
         }
     }
     out
@@ -225,7 +223,23 @@ pub fn model_data(
     })
 }
 
-/// The model's figures: Campbell, mode shapes, unbalance response, signals and orbits.
+/// Keep a figure, or note why there is nothing to draw ([`PlotError::Data`]); other failures
+/// are errors.
+fn keep(
+    figure: Result<Figure, PlotError>,
+    out: &mut Vec<Figure>,
+    notes: &mut Vec<String>,
+) -> Result<(), ReportError> {
+    match figure {
+        Ok(f) => out.push(f),
+        Err(PlotError::Data(why)) => notes.push(why),
+        Err(e) => return Err(e.into()),
+    }
+    Ok(())
+}
+
+/// The model's figures: Campbell, mode shapes, unbalance response, signals and orbits; and a note
+/// for each figure left out because there was nothing to draw (e.g. no unbalance).
 ///
 /// # Errors
 /// A plotting failure.
@@ -233,8 +247,13 @@ pub fn model_figures(
     rig: &Rig,
     data: &ModelData,
     settings: &ReportSettings,
-) -> Result<Vec<Figure>, ReportError> {
-    let mut out = vec![campbell_figure(&data.campbell, &data.options)?];
+) -> Result<(Vec<Figure>, Vec<String>), ReportError> {
+    let (mut out, mut notes) = (Vec::new(), Vec::new());
+    keep(
+        campbell_figure(&data.campbell, &data.options),
+        &mut out,
+        &mut notes,
+    )?;
     let x = rig.rotor.node_positions();
     let bx: Vec<f64> = rig
         .bearings
@@ -249,13 +268,27 @@ pub fn model_figures(
         .take(settings.modes)
         .cloned()
         .collect();
-    out.push(mode_shapes_figure(&x, &bx, &shown, rig.speed_rpm())?);
-    out.push(unbalance_figure(&data.sweep, rig.speed_rpm())?);
-    if !data.bearings.is_empty() {
-        out.push(signals_figure(&data.traces, &data.bearings)?);
-        out.push(orbits_figure(&data.traces, &data.bearings)?);
-    }
-    Ok(out)
+    keep(
+        mode_shapes_figure(&x, &bx, &shown, rig.speed_rpm()),
+        &mut out,
+        &mut notes,
+    )?;
+    keep(
+        unbalance_figure(&data.sweep, rig.speed_rpm()),
+        &mut out,
+        &mut notes,
+    )?;
+    keep(
+        signals_figure(&data.traces, &data.bearings),
+        &mut out,
+        &mut notes,
+    )?;
+    keep(
+        orbits_figure(&data.traces, &data.bearings),
+        &mut out,
+        &mut notes,
+    )?;
+    Ok((out, notes))
 }
 
 /// The detector's networks: the paper's four first (in its column order), then the others in the

@@ -74,7 +74,7 @@ th { background: #eef1f5; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 td.hit { background: #fbe3e1; font-weight: bold; }
 code { font-family: 'DejaVu Sans Mono', monospace; font-size: 13px; }
-td code { white-space: nowrap; }
+td.nowrap { white-space: nowrap; }
 figure { margin: 16px 0 26px 0; }
 figure img { width: 100%; max-width: 1200px; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 14px; color: #333; margin-top: 4px; max-width: 1200px; }
@@ -117,11 +117,20 @@ impl Page {
         for r in rows {
             self.raw("<tr>");
             for c in r {
-                let class = match (c.numeric, c.hit) {
-                    (true, true) => " class=\"num hit\"",
-                    (true, false) => " class=\"num\"",
-                    (false, true) => " class=\"hit\"",
-                    (false, false) => "",
+                let mut classes: Vec<&str> = Vec::new();
+                if c.numeric {
+                    classes.push("num");
+                }
+                if c.hit {
+                    classes.push("hit");
+                }
+                if c.nowrap {
+                    classes.push("nowrap");
+                }
+                let class = if classes.is_empty() {
+                    String::new()
+                } else {
+                    format!(" class=\"{}\"", classes.join(" "))
                 };
                 if c.code {
                     let _ = write!(self.o, "<td{class}><code>{}</code></td>", escape(&c.text));
@@ -158,6 +167,7 @@ struct Cell {
     numeric: bool,
     hit: bool,
     code: bool,
+    nowrap: bool,
 }
 
 fn t(s: impl Into<String>) -> Cell {
@@ -166,6 +176,7 @@ fn t(s: impl Into<String>) -> Cell {
         numeric: false,
         hit: false,
         code: false,
+        nowrap: false,
     }
 }
 
@@ -175,6 +186,7 @@ fn n(v: f64, sig: usize) -> Cell {
         numeric: true,
         hit: false,
         code: false,
+        nowrap: false,
     }
 }
 
@@ -466,7 +478,7 @@ fn modes_section(pg: &mut Page, input: &ReportInput, data: &ModelData, figs: &[F
     }
     if let Some(f) = find(figs, "unbalance") {
         pg.figure(f, &format!(
-            "Steady response to the rig's unbalance at the bearing axes against speed (the closed loop rebuilt at each of {} speeds): amplitude of the displacement and its phase against the unbalance force; z dashed.",
+            "Steady response to the rig's unbalance at the bearing axes against speed (the closed loop rebuilt at each of {} speeds): amplitude of the displacement and its phase against the unbalance force; z dashed, the first bearing's curves wide and pale beneath the others (on a symmetric rotor they coincide).",
             data.sweep.speeds_rpm.len()
         ));
     }
@@ -484,11 +496,13 @@ fn signals_section(pg: &mut Page, input: &ReportInput, data: &ModelData, figs: &
         .unwrap_or(input.rig.excitation.noise.level_percent);
     let what = match (&data.demo_fault, &input.record) {
         (_, Some(r)) => format!("the healthy model beside the record {}", r.name),
-        (Some(f), None) => format!("the healthy model beside the same machine with the fault {f}"),
+        (Some(f), None) => format!(
+            "the healthy model beside the same machine with the fault {f}. In one short record the fault's effect is small beside the noise; the orbits also show the unbalance response alone (no noise), which the fault changes"
+        ),
         (None, None) => "the healthy model".into(),
     };
     pg.p(&format!(
-        "The first {} s of the bearing displacements ({} view), simulated at {} Hz with {} % noise, each with seed {}: {}. At this noise level the fault hides in the noise of a single record; the orbits also show the unbalance response alone, which it changes.",
+        "The first {} s of the bearing displacements ({} view), simulated at {} Hz with {} % noise, each with seed {}: {}.",
         num(s.signal_seconds, 3),
         s.view.name(),
         num(input.detector.calibration.rate_hz, 5),
@@ -499,13 +513,13 @@ fn signals_section(pg: &mut Page, input: &ReportInput, data: &ModelData, figs: &
     if let Some(f) = find(figs, "signals") {
         pg.figure(
             f,
-            "y and z displacement at each magnetic bearing against time; the records of a bearing share their scale.",
+            "y and z displacement at each bearing against time; the records of a bearing share their scale.",
         );
     }
     if let Some(f) = find(figs, "orbits") {
         pg.figure(
             f,
-            "z against y at each magnetic bearing, at equal scales on both axes and across the records of a bearing; the dot marks the first sample.",
+            "z against y at each bearing, at equal scales on both axes and across the records of a bearing; the dot marks the first sample.",
         );
     }
 }
@@ -626,11 +640,14 @@ fn study_rows(
     let body: Vec<Vec<Cell>> = rows
         .iter()
         .map(|r| {
-            let mut v = vec![code(if r.table == "table3" {
-                format!("{} ({})", r.case, row_label(r))
-            } else {
-                r.case.clone()
-            })];
+            let mut v = vec![Cell {
+                nowrap: true,
+                ..code(if r.table == "table3" {
+                    format!("{} ({} % noise)", r.case, num(r.noise_percent, 3))
+                } else {
+                    r.case.clone()
+                })
+            }];
             for nw in paper::NETWORKS {
                 let ours = r.msd.get(nw).copied().unwrap_or(f64::NAN);
                 let th = thresholds.get(nw).copied().unwrap_or(f64::INFINITY);
@@ -740,8 +757,8 @@ fn record_section(pg: &mut Page, r: &RecordSection, figs: &[Figure]) {
     }
 }
 
-/// The whole page.
-pub fn page(input: &ReportInput, data: &ModelData, figs: &[Figure]) -> String {
+/// The whole page; `notes` say which figures were left out and why.
+pub fn page(input: &ReportInput, data: &ModelData, figs: &[Figure], notes: &[String]) -> String {
     let mut pg = Page {
         o: String::new(),
         figure_no: 0,
@@ -788,6 +805,9 @@ pub fn page(input: &ReportInput, data: &ModelData, figs: &[Figure]) -> String {
         record_section(&mut pg, r, figs);
     }
     pg.h2("about", "Software, seed and files");
+    for n in notes {
+        pg.p(&format!("Figure left out: {n}."));
+    }
     pg.p(&format!(
         "ambfdi {} (detector written by ambfdi {}), seed {}. Figures: {}. Each is an SVG file beside this page, with a PNG copy of {} x {} pixels or taller; no network access is needed to view the page.",
         env!("CARGO_PKG_VERSION"),

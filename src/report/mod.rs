@@ -216,7 +216,7 @@ pub fn build_report(input: &ReportInput, progress: &dyn Fn(&str)) -> Result<Repo
         input.record.as_ref().and_then(|r| r.trace.as_ref()),
     )?;
     progress("figures");
-    let mut figures = model_figures(input.rig, &model, &input.settings)?;
+    let (mut figures, notes) = model_figures(input.rig, &model, &input.settings)?;
     figures.extend(signature_figures(input.detector)?);
     if let Some(s) = input.study {
         figures.extend(study_figures(s)?);
@@ -230,7 +230,7 @@ pub fn build_report(input: &ReportInput, progress: &dyn Fn(&str)) -> Result<Repo
         )?);
     }
     progress("page");
-    let html = page(input, &model, &figures);
+    let html = page(input, &model, &figures, &notes);
     Ok(Report {
         html,
         figures,
