@@ -72,7 +72,7 @@ fn record_section(
     let (trace, note) = if labels.is_empty() {
         (
             None,
-            Some("The rig has no magnetic bearing: no signals shown.".to_string()),
+            Some("The rig has no bearing: no signals shown.".to_string()),
         )
     } else if !missing.is_empty() {
         (
