@@ -5,6 +5,7 @@
 mod figures;
 mod html;
 mod markdown;
+mod sections;
 
 use std::path::{Path, PathBuf};
 
