@@ -355,7 +355,7 @@ pub(super) fn detector_section(pg: &mut Page, d: &Detector, figs: &[Figure]) {
         d.rig_name,
         match tr.speed_rpm {
             Some([a, b]) => format!("{}-{} rpm", num(a, 5), num(b, 5)),
-            None => "operating speed +-10 %".into(),
+            None => "within 10 % of the operating speed".into(),
         },
         num(tr.unbalance_mass[0] * 1e3, 3),
         num(tr.unbalance_mass[1] * 1e3, 3),
