@@ -6,6 +6,7 @@ mod detector;
 mod model;
 mod output;
 mod progress;
+mod report;
 mod signals;
 mod study;
 
@@ -29,5 +30,6 @@ pub fn run() -> Result<()> {
         Command::Detect(a) => detector::detect_cmd(a),
         Command::Reproduce(a) => study::reproduce_cmd(a),
         Command::Bench(a) => bench::bench_cmd(a),
+        Command::Report(a) => report::report_cmd(a),
     }
 }
