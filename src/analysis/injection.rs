@@ -221,3 +221,40 @@ pub fn design_injection(
         current_rms: total_i.iter().map(|v| v.sqrt()).collect(),
     })
 }
+
+/// Zero-lag correlation of the periodic response to test signals (held over each sample):
+/// `sum_m 0.5 Re(X_m X_m^H)`, `X_m = sum_s (j w_m I - A)^{-1} b_s Z(w_m) D_s,m` over every line.
+///
+/// # Errors
+/// A signal on an axis that is not an AMB axis, or a failed solve.
+pub fn injection_correlation(
+    cl: &ClosedLoop,
+    signals: &[TestSignal],
+) -> Result<nalgebra::DMatrix<f64>, AnalysisError> {
+    let n = cl.n_states();
+    let mut p = nalgebra::DMatrix::zeros(n, n);
+    if signals.is_empty() {
+        return Ok(p);
+    }
+    let (ab, bal) = balance(&cl.a).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    let mut bins: Vec<usize> = signals
+        .iter()
+        .flat_map(|s| s.bins.iter().copied())
+        .collect();
+    bins.sort_unstable();
+    bins.dedup();
+    for &m in &bins {
+        let mut x = DVector::from_element(n, Complex::new(0.0, 0.0));
+        for s in signals {
+            let d = s.bin_amplitude(m);
+            if d.norm() == 0.0 {
+                continue;
+            }
+            let h = 1.0 / s.rate_hz;
+            let omega = 2.0 * PI * m as f64 * s.rate_hz / s.period() as f64;
+            x += command_response(cl, &ab, &bal, s.axis, omega, h)? * d;
+        }
+        p += super::harmonic_correlation(&x);
+    }
+    Ok(p)
+}

@@ -14,7 +14,7 @@ pub use harmonic::{
     UnbalanceSweep, harmonic_correlation, harmonic_state, harmonic_state_balanced,
     unbalance_response, unbalance_sweep,
 };
-pub use injection::{InjectionDesign, design_injection, zoh_factor};
+pub use injection::{InjectionDesign, design_injection, injection_correlation, zoh_factor};
 pub use lowest::{LowestModes, LowestModesSettings, lowest_modes};
 pub use modal::{
     ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,

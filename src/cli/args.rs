@@ -88,6 +88,8 @@ pub struct TrainArgs {
     /// Number of training samples.
     #[arg(long)]
     pub samples: Option<usize>,
+    #[command(flatten)]
+    pub inject: InjectArgs,
     /// Output detector file (JSON).
     #[arg(long, value_name = "detector.json")]
     pub out: std::path::PathBuf,
@@ -211,6 +213,8 @@ pub struct SimulateArgs {
     /// A fault, e.g. `sensor-gain:z1=16000` (repeatable; added to the rig file's [[fault]]).
     #[arg(long = "fault", value_name = "KIND:LOC=VALUE")]
     pub faults: Vec<String>,
+    #[command(flatten)]
+    pub inject: InjectArgs,
     /// Output CSV file (a `.meta.json` sidecar is written beside it).
     #[arg(long, value_name = "F.csv")]
     pub out: std::path::PathBuf,
@@ -242,6 +246,18 @@ pub struct CorrelateArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Test-signal injection options (active diagnosis, beyond the paper).
+#[derive(Debug, Args, Clone, Default)]
+pub struct InjectArgs {
+    /// Inject the test signals of method.md section 11 into these AMB axes, e.g. `z1,z4`
+    /// (overrides the rig file's [injection] axes).
+    #[arg(long, value_name = "AXES", value_delimiter = ',')]
+    pub inject: Vec<String>,
+    /// Size of the test signals: % of the RMS unbalance vibration at each injected axis.
+    #[arg(long, allow_negative_numbers = true, value_name = "PCT")]
+    pub inject_level: Option<f64>,
 }
 
 /// The rig file option shared by all subcommands.

@@ -242,8 +242,8 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
                 }
             }
         }
-        let train = generate_training_set(&rig, &c, &ds.training, 0, 400, &|| {})?;
-        let val = generate_training_set(&rig, &c, &ds.training, 400, 0, &|| {})?;
+        let train = generate_training_set(&rig, &c, &ds.training, 0, 400, &|| {}, &[])?;
+        let val = generate_training_set(&rig, &c, &ds.training, 400, 0, &|| {}, &[])?;
         train_networks(&specs, &train, &val, &ds.training)?;
         Ok(())
     })?;

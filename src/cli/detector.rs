@@ -32,6 +32,13 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
         }
         s.training.samples = n;
     }
+    if !a.inject.inject.is_empty() || a.inject.inject_level.is_some() {
+        s.injection =
+            ambfdi::config::injection_settings(&cfg, &a.inject.inject, a.inject.inject_level)?;
+        if s.injection.is_none() {
+            bail!("--inject-level needs --inject AXES or an [injection] table in the rig file");
+        }
+    }
     let total = (s.training.samples + s.training.validation_samples) as u64 + 3;
     let pb = bar(total, "train");
     let d = train_detector(&cfg.rig, &cfg.text, &s, &|stage| {
@@ -226,22 +233,71 @@ pub fn load_detector(path: &Path) -> Result<Detector> {
     Detector::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// Windowed correlations of a CSV record for a detector.
-pub fn windows_from_csv(
-    d: &Detector,
-    data: &Path,
-    window_s: f64,
-) -> Result<(WindowValues, u64, f64)> {
+/// A record read for a detector: its windows, and its line spectra when the detector has an
+/// active part and the record carries the injected signals.
+pub struct Record {
+    /// Windowed correlations.
+    pub values: WindowValues,
+    /// Samples after the last whole window.
+    pub leftover: u64,
+    /// Line spectra for active diagnosis.
+    pub spectra: Option<ambfdi::correlation::LineSpectra>,
+    /// Why there are no spectra (the detector is passive, or the record lacks channels).
+    pub active_note: Option<String>,
+}
+
+/// Read a CSV record for a detector.
+pub fn read_record(d: &Detector, data: &Path, window_s: f64) -> Result<Record> {
     let corrs = d.correlations();
-    let labels = channel_labels(&corrs);
-    let pairs = channel_pairs(&labels, &corrs)?;
+    let mut labels = channel_labels(&corrs);
     let rate = d.calibration.rate_hz;
     let window = (window_s * rate).round() as u64;
     if window < 2 {
         bail!("--window {window_s} s is shorter than two samples at {rate} Hz");
     }
+    let header = ambfdi::io::read_csv_header(data)?;
+    let active_note = None;
+    let active = match &d.active {
+        None => None,
+        Some(ad) => {
+            let missing: Vec<String> = ad
+                .required_channels()
+                .into_iter()
+                .filter(|c| !header.contains(c))
+                .collect();
+            if missing.is_empty() {
+                for c in ad.channels() {
+                    if header.contains(&c) && !labels.contains(&c) {
+                        labels.push(c);
+                    }
+                }
+                Some(ad)
+            } else {
+                bail!(
+                    "{}: the detector was trained with test signals on {} (its networks expect them), but the record lacks {}; record with the test signals on (ambfdi simulate --inject ...) or train a detector without them",
+                    data.display(),
+                    ad.design
+                        .signals
+                        .iter()
+                        .map(|s| s.axis.label())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    missing.join(", ")
+                );
+            }
+        }
+    };
+    let pairs = channel_pairs(&labels, &corrs)?;
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs, window)?;
-    let info = read_csv(data, Some(&labels), &mut acc)?;
+    let rig = ambfdi::config::parse(&d.rig_toml, "detector rig")?.rig;
+    let mut spec_sink = active.map(|ad| ad.sink(labels.clone(), rig.speed));
+    let info = match spec_sink.as_mut() {
+        Some(s) => {
+            let mut fan = ambfdi::simulation::FanOut(vec![&mut acc, s]);
+            read_csv(data, Some(&labels), &mut fan)?
+        }
+        None => read_csv(data, Some(&labels), &mut acc)?,
+    };
     if ((info.rate_hz - rate) / rate).abs() > 1e-6 {
         bail!(
             "{}: sample rate {} Hz does not match the detector's {} Hz (it was calibrated at that rate)",
@@ -260,14 +316,25 @@ pub fn windows_from_csv(
             window_s
         );
     }
-    Ok((
-        WindowValues {
+    Ok(Record {
+        values: WindowValues {
             correlations: corrs,
             rows: acc.windows.iter().map(|w| w.values.clone()).collect(),
         },
-        acc.leftover,
-        info.rate_hz,
-    ))
+        leftover: acc.leftover,
+        spectra: spec_sink.map(|s| s.finish()),
+        active_note,
+    })
+}
+
+/// Windowed correlations of a CSV record for a detector.
+pub fn windows_from_csv(
+    d: &Detector,
+    data: &Path,
+    window_s: f64,
+) -> Result<(WindowValues, u64, f64)> {
+    let r = read_record(d, data, window_s)?;
+    Ok((r.values, r.leftover, d.calibration.rate_hz))
 }
 
 pub fn detect_cmd(a: DetectArgs) -> Result<()> {
@@ -303,8 +370,20 @@ pub fn detect_cmd(a: DetectArgs) -> Result<()> {
         Some(w) if w.is_finite() && w > 0.0 => w,
         Some(w) => bail!("--window {w}: the window must be a positive duration (s)"),
     };
-    let (values, leftover, _) = windows_from_csv(&d, &a.data, window_s)?;
-    let det: Detection = detect(&d, &values, view, window_s)?;
+    let record = read_record(&d, &a.data, window_s)?;
+    let leftover = record.leftover;
+    let mut det: Detection = detect(&d, &record.values, view, window_s)?;
+    let mut active_json = serde_json::Value::Null;
+    if let (Some(ad), Some(spec)) = (&d.active, &record.spectra) {
+        let act = ambfdi::diagnosis::active::diagnose_active(ad, spec, view)?;
+        let injected: Vec<ambfdi::bearing::AxisId> =
+            ad.design.signals.iter().map(|s| s.axis).collect();
+        det.diagnosis = ambfdi::diagnosis::active::combine(&det.diagnosis, &act, &injected);
+        active_json = serde_json::to_value(&act)?;
+    }
+    if let Some(n) = &record.active_note {
+        eprintln!("note: {n}");
+    }
     if a.json {
         let v = json!({
             "msd": det.msd,
@@ -315,6 +394,7 @@ pub fn detect_cmd(a: DetectArgs) -> Result<()> {
             "windows": det.windows,
             "window_s": window_s,
             "leftover_samples": leftover,
+            "active": active_json,
         });
         print!("{}", json_text(&v));
         return Ok(());

@@ -127,8 +127,49 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let view = view_arg(&a.view)?;
     let n = sample_count(a.duration, a.rate)?;
     let cl = rig.closed_loop()?;
-    let labels = channel_labels(a.channels.as_deref(), &cl);
-    let plan = SimulationPlan::new(&cl, &rig.excitation, &labels, view, a.rate)?;
+    let injection =
+        ambfdi::config::injection_settings(&cfg, &a.inject.inject, a.inject.inject_level)?;
+    // The test signals are fixed hardware: designed on the healthy loop, injected into the rig as it is.
+    let design = match &injection {
+        Some(s) => Some(ambfdi::analysis::design_injection(
+            &base.closed_loop()?,
+            &base.excitation,
+            s,
+            a.rate,
+        )?),
+        None => None,
+    };
+    let mut labels = channel_labels(a.channels.as_deref(), &cl);
+    if let (Some(d), None) = (&design, a.channels.as_deref()) {
+        for ax in &cl.axes {
+            labels.push(format!("u_{}", ax.id));
+            labels.push(format!("i_{}", ax.id));
+        }
+        for s in &d.signals {
+            labels.push(format!("d_{}", s.axis));
+        }
+    }
+    let signals = design
+        .as_ref()
+        .map(|d| d.signals.clone())
+        .unwrap_or_default();
+    let plan =
+        SimulationPlan::with_injection(&cl, &rig.excitation, &labels, view, a.rate, &signals)?;
+    if let Some(d) = &design {
+        for (i, s) in d.signals.iter().enumerate() {
+            eprintln!(
+                "injection {}: {:?} on {} lines, +{:.3} um RMS on {:.3} um of unbalance vibration ({} %), command {:.1} mV RMS, coil current {:.1} mA RMS",
+                s.axis,
+                d.settings.signal,
+                s.bins.len(),
+                1e6 * d.added_rms_total[i],
+                1e6 * d.unbalance_rms[i],
+                d.settings.level_percent,
+                1e3 * d.command_rms[i],
+                1e3 * d.current_rms[i]
+            );
+        }
+    }
     let mut csv = CsvWriter::create(&a.out, &labels)?;
     let pb = bar(n, "simulate");
     run(
@@ -163,6 +204,15 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         },
         "excitation": rig.excitation,
         "faults": faults.iter().map(|f| f.to_grammar()).collect::<Vec<_>>(),
+        "injection": design.as_ref().map(|d| json!({
+            "settings": d.settings,
+            "period_samples": d.period,
+            "axes": d.signals.iter().map(|s| s.axis.label()).collect::<Vec<_>>(),
+            "added_rms_m": d.added_rms_total,
+            "unbalance_rms_m": d.unbalance_rms,
+            "command_rms_v": d.command_rms,
+            "current_rms_a": d.current_rms,
+        })),
         "plan": plan.info,
     });
     write_atomic(&metadata_path(&a.out), json_text(&meta).as_bytes())?;

@@ -46,7 +46,7 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
         windows: a.windows,
         ..StudySettings::default()
     };
-    let pb = bar(19, "reproduce");
+    let pb = bar(21, "reproduce");
     let result = run_study(&cfg.rig, &cfg.text, &ds, &settings, &|_| pb.inc(1))?;
     pb.finish_and_clear();
     let v = json!({
@@ -65,6 +65,19 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
             "table5": result.table5.iter().map(row_json).collect::<Vec<_>>(),
         },
         "account": result.account,
+        "active": result.active.as_ref().map(|a| json!({
+            "axes": a.design.signals.iter().map(|s| s.axis.label()).collect::<Vec<_>>(),
+            "added_rms_m": a.design.added_rms_total,
+            "command_rms_v": a.design.command_rms,
+            "current_rms_a": a.design.current_rms,
+            "rows": a.rows.iter().map(|r| json!({
+                "table": r.table,
+                "case": r.case,
+                "passive_status": r.passive_status,
+                "diagnosis": r.diagnosis,
+                "estimate_error_percent": r.estimate_error_percent,
+            })).collect::<Vec<_>>(),
+        })),
     });
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;

@@ -73,6 +73,10 @@ pub fn detector_settings(cfg: &RigConfig) -> Result<DetectorSettings, ConfigErro
         t.validate()
             .map_err(|e| invalid("[detector]", e.to_string()))?;
     }
+    s.injection = injection_settings(cfg, &[], None)?;
+    if cfg.file.detector.as_ref().and_then(|d| d.active) == Some(false) {
+        s.injection = None;
+    }
     for (i, n) in cfg.file.network.iter().enumerate() {
         let place = format!("[[network]] entry {} ({})", i + 1, n.name);
         let parse = |txt: &str| CorrRef::parse(txt).map_err(|e| invalid(&place, e.to_string()));
@@ -154,4 +158,88 @@ pub fn faults(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
         });
     }
     Ok(out)
+}
+
+/// Test-signal settings: the `[injection]` table, overridden by command-line axes and level.
+/// `None` when neither asks for an injection (or the table says `enabled = false`).
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming the key.
+pub fn injection_settings(
+    cfg: &RigConfig,
+    cli_axes: &[String],
+    cli_level: Option<f64>,
+) -> Result<Option<crate::excitation::InjectionSettings>, ConfigError> {
+    use crate::excitation::{InjectionSettings, SignalKind};
+    let table = cfg.file.injection.clone();
+    let enabled = table
+        .as_ref()
+        .map(|t| t.enabled.unwrap_or(true))
+        .unwrap_or(false);
+    if !enabled && cli_axes.is_empty() {
+        return Ok(None);
+    }
+    let place = if cli_axes.is_empty() {
+        "[injection]"
+    } else {
+        "--inject"
+    };
+    let t = table.unwrap_or_default();
+    let axis_names: Vec<String> = if !cli_axes.is_empty() {
+        cli_axes.to_vec()
+    } else {
+        t.axes.clone().unwrap_or_else(|| {
+            cfg.rig
+                .amb_axes()
+                .iter()
+                .filter(|a| a.direction == crate::rotor::Direction::Z)
+                .map(|a| a.label())
+                .collect()
+        })
+    };
+    let amb = cfg.rig.amb_axes();
+    let mut axes = Vec::new();
+    for n in &axis_names {
+        let a = AxisId::parse(n)
+            .ok_or_else(|| invalid(place, format!("axis `{n}` is not an axis such as z1")))?;
+        if !amb.contains(&a) {
+            return Err(invalid(
+                place,
+                format!(
+                    "`{n}` is not an AMB axis of this rig (AMB axes: {})",
+                    amb.iter().map(|a| a.label()).collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+        axes.push(a);
+    }
+    let mut s = InjectionSettings::multisine(axes);
+    if let Some(k) = &t.signal {
+        s.signal = SignalKind::parse(k).ok_or_else(|| {
+            invalid(
+                "[injection]",
+                format!("signal = \"{k}\" is not multisine, noise or prbs"),
+            )
+        })?;
+    }
+    if let Some(v) = t.level_percent {
+        s.level_percent = v;
+    }
+    if let Some(v) = cli_level {
+        s.level_percent = v;
+    }
+    if let Some(v) = t.spacing_hz {
+        s.spacing_hz = v;
+    }
+    if let Some(v) = t.max_hz {
+        s.max_hz = v;
+    }
+    if let Some(v) = t.flat_below_hz {
+        s.flat_below_hz = v;
+    }
+    if let Some(v) = t.seed {
+        s.seed = v;
+    }
+    s.validate().map_err(|e| invalid(place, e.to_string()))?;
+    Ok(Some(s))
 }

@@ -6,7 +6,7 @@ mod detector;
 pub mod schema;
 
 pub use build::build_rig;
-pub use detector::{detector_settings, faults};
+pub use detector::{detector_settings, faults, injection_settings};
 pub use schema::RigFile;
 
 use std::path::Path;

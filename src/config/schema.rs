@@ -41,6 +41,30 @@ pub struct RigFile {
     pub detector: Option<DetectorT>,
     /// `[measurement]`: which signals the detector reads.
     pub measurement: Option<MeasurementT>,
+    /// `[injection]`: test signals for active diagnosis.
+    pub injection: Option<InjectionT>,
+}
+
+/// `[injection]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InjectionT {
+    /// Axes (`["z1", "z4"]`).
+    pub axes: Option<Vec<String>>,
+    /// `multisine`, `noise` or `prbs`.
+    pub signal: Option<String>,
+    /// % of the RMS unbalance vibration at each axis.
+    pub level_percent: Option<f64>,
+    /// Hz.
+    pub spacing_hz: Option<f64>,
+    /// Hz.
+    pub max_hz: Option<f64>,
+    /// Hz.
+    pub flat_below_hz: Option<f64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Whether the injection is on (default true when the table is present).
+    pub enabled: Option<bool>,
 }
 
 /// `[measurement]`.
@@ -305,4 +329,6 @@ pub struct DetectorT {
     pub noise_percent: Option<[f64; 2]>,
     /// Train on the paper's single noise-free operating point (collinear inputs; an option only).
     pub single_point: Option<bool>,
+    /// Include active diagnosis when an `[injection]` table is present (default true).
+    pub active: Option<bool>,
 }

@@ -498,6 +498,21 @@ pub fn build_active(
     let cl = rig.closed_loop()?;
     cl.require_stable()?;
     let design = design_injection(&cl, &rig.excitation, settings, rate_hz)?;
+    build_active_from(rig, design, window_s, seed)
+}
+
+/// As [`build_active`] for signals already designed.
+///
+/// # Errors
+/// As [`build_active`].
+pub fn build_active_from(
+    rig: &Rig,
+    design: InjectionDesign,
+    window_s: f64,
+    seed: u64,
+) -> Result<ActiveDetector, DiagnosisError> {
+    let cl = rig.closed_loop()?;
+    let rate_hz = design.rate_hz;
     let mut bins: Vec<usize> = design
         .signals
         .iter()
@@ -578,4 +593,95 @@ pub fn build_active(
     }
     ad.signatures = signatures;
     Ok(ad)
+}
+
+/// Passive and active evidence together: the active findings decide the electrical faults at the
+/// injected axes (with estimates); the passive networks speak for everything else.
+pub fn combine(
+    passive: &super::isolate::Diagnosis,
+    active: &ActiveDiagnosis,
+    injected: &[AxisId],
+) -> super::isolate::Diagnosis {
+    let inj: Vec<String> = injected.iter().map(|a| a.label()).collect();
+    let mut faults = active.faults.clone();
+    let mut notes = Vec::new();
+    for f in &passive.faults {
+        let covered = f.kind.is_electrical() && inj.contains(&f.axis);
+        if covered {
+            if let Some(a) = faults
+                .iter_mut()
+                .find(|a| a.kind == f.kind && a.axis == f.axis)
+            {
+                // Keep the narrower interval of the two estimates.
+                let w =
+                    |x: &DiagnosedFault| x.interval.map(|i| i[1] - i[0]).unwrap_or(f64::INFINITY);
+                if w(f) < w(a) {
+                    *a = f.clone();
+                }
+            } else {
+                notes.push(format!(
+                    "the passive networks point at {} {} but the test signal does not confirm it",
+                    f.kind.name(),
+                    f.axis
+                ));
+                faults.push(f.clone());
+            }
+        } else {
+            faults.push(f.clone());
+        }
+    }
+    let status = if active.status == Status::Ambiguous
+        || passive.status == Status::Ambiguous
+        || !notes.is_empty()
+    {
+        Status::Ambiguous
+    } else if faults.is_empty() {
+        Status::Healthy
+    } else {
+        Status::Fault
+    };
+    let invisible_kinds: Vec<FaultKind> = passive
+        .invisible_kinds
+        .iter()
+        .copied()
+        .filter(|k| {
+            !matches!(
+                k,
+                FaultKind::SensorGain | FaultKind::BiasCurrent | FaultKind::AmplifierGain
+            )
+        })
+        .collect();
+    // The passive account's sentence on blind kinds no longer holds for what the test signal sees.
+    let passive_text = match passive.text.find(" The residuals in use cannot see") {
+        Some(i) => passive.text[..i].to_string(),
+        None => passive.text.clone(),
+    };
+    let mut text = format!("Passive: {passive_text} {}", active.text);
+    if !invisible_kinds.is_empty() {
+        text.push_str(&format!(
+            " Neither the networks nor the test signal see {} faults; this verdict does not rule them out.",
+            invisible_kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(" or ")
+        ));
+    }
+    if !notes.is_empty() {
+        text.push_str(&format!(" Note: {}.", notes.join("; ")));
+    }
+    let mut candidates = passive.candidates.clone();
+    for a in active.axes.iter().filter(|a| a.kinds.len() > 1) {
+        candidates.push(
+            a.kinds
+                .iter()
+                .map(|k| format!("{}:{}", k.name(), a.axis))
+                .collect(),
+        );
+    }
+    super::isolate::Diagnosis {
+        status,
+        faults,
+        candidates,
+        exceeded: passive.exceeded.clone(),
+        strength: passive.strength,
+        invisible_kinds,
+        text,
+    }
 }

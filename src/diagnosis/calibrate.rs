@@ -11,9 +11,9 @@ use serde::{Deserialize, Serialize};
 use super::DiagnosisError;
 use super::detector::{Calibration, CalibrationRecord};
 use super::msd::{WindowValues, network_msd};
-use super::record::{RecordSettings, simulate_windows};
+use super::record::{RecordSettings, simulate_windows_with};
 use super::signature::analytic_values;
-use crate::excitation::Unbalance;
+use crate::excitation::{TestSignal, Unbalance};
 use crate::residual::{CorrRef, TrainedNetwork};
 use crate::rig::Rig;
 use crate::simulation::View;
@@ -142,6 +142,7 @@ pub fn healthy_records(
     random: usize,
     unbalance_mass: [f64; 2],
     purpose: u64,
+    signals: &[TestSignal],
 ) -> Result<Vec<HealthyRecord>, DiagnosisError> {
     let mut jobs: Vec<(f64, String, Vec<Unbalance>)> = noise_levels
         .iter()
@@ -177,7 +178,7 @@ pub fn healthy_records(
             r.excitation.noise = r.excitation.noise.at_level(*noise);
             r.excitation.unbalances = unb.clone();
             let seed = record_seed(settings.seed, purpose, i);
-            let values = simulate_windows(
+            let values = simulate_windows_with(
                 &r,
                 correlations,
                 &RecordSettings {
@@ -187,6 +188,7 @@ pub fn healthy_records(
                     seed,
                     view: View::True,
                 },
+                signals,
             )?;
             Ok(HealthyRecord {
                 noise_percent: *noise,
@@ -208,6 +210,7 @@ pub fn calibrate(
     correlations: &[CorrRef],
     settings: &CalibrationSettings,
     unbalance_mass: [f64; 2],
+    signals: &[TestSignal],
 ) -> Result<Calibration, DiagnosisError> {
     settings.validate()?;
     let recs = healthy_records(
@@ -218,6 +221,7 @@ pub fn calibrate(
         settings.random_unbalance_records,
         unbalance_mass,
         0xCA11,
+        signals,
     )?;
     let mut records = Vec::new();
     for r in &recs {
@@ -245,7 +249,7 @@ pub fn calibrate(
             (settings.margin * worst).max(settings.floor_percent),
         );
     }
-    let vals = analytic_values(rig, View::True, correlations)?;
+    let vals = analytic_values(rig, View::True, correlations, signals)?;
     let mut healthy_level = BTreeMap::new();
     for n in networks {
         if let Some(i) = correlations.iter().position(|c| *c == n.spec.output) {

@@ -19,7 +19,9 @@ pub use detector::{
 };
 pub use isolate::{DiagnosedFault, Diagnosis, Status, isolate};
 pub use msd::{NetworkMsd, WindowValues, network_msd};
-pub use record::{RecordSettings, channel_labels, channel_pairs, simulate_windows};
+pub use record::{
+    RecordSettings, channel_labels, channel_pairs, simulate_windows, simulate_windows_with,
+};
 pub use signature::{
     SignatureEntry, SignatureTable, analytic_msd, analytic_values, candidate_faults,
     signature_table,

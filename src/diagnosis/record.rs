@@ -87,6 +87,19 @@ pub fn simulate_windows(
     correlations: &[CorrRef],
     s: &RecordSettings,
 ) -> Result<WindowValues, DiagnosisError> {
+    simulate_windows_with(rig, correlations, s, &[])
+}
+
+/// As [`simulate_windows`], with test signals added to the amplifier commands of their axes.
+///
+/// # Errors
+/// As [`simulate_windows`].
+pub fn simulate_windows_with(
+    rig: &Rig,
+    correlations: &[CorrRef],
+    s: &RecordSettings,
+    signals: &[crate::excitation::TestSignal],
+) -> Result<WindowValues, DiagnosisError> {
     if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
         return Err(DiagnosisError::Settings(format!(
             "a record needs windows >= 1 of positive length (got {} of {} s)",
@@ -95,7 +108,8 @@ pub fn simulate_windows(
     }
     let cl = rig.closed_loop()?;
     let labels = channel_labels(correlations);
-    let plan = SimulationPlan::new(&cl, &rig.excitation, &labels, s.view, s.rate_hz)?;
+    let plan =
+        SimulationPlan::with_injection(&cl, &rig.excitation, &labels, s.view, s.rate_hz, signals)?;
     let window = (s.window_s * s.rate_hz).round() as u64;
     let pairs = channel_pairs(&labels, correlations)?;
     let mut acc = WindowedCorrelation::new(labels, pairs, window)?;

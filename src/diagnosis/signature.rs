@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::DiagnosisError;
 use super::msd::{WindowValues, network_msd};
 use crate::bearing::Bearing;
+use crate::excitation::TestSignal;
 use crate::fault::{Fault, FaultKind, Location, apply, format_faults};
 use crate::residual::{CorrRef, TrainedNetwork, analytic_correlations};
 use crate::rig::Rig;
@@ -129,7 +130,8 @@ pub fn candidate_faults(rig: &Rig) -> Vec<Fault> {
     v
 }
 
-/// Analytic values of correlations of channels (in a view) for a rig at its operating point.
+/// Analytic values of correlations of channels (in a view) for a rig at its operating point,
+/// with the periodic response to test signals `signals` when there are any.
 ///
 /// # Errors
 /// An unstable loop, an unknown channel, or a failed solve.
@@ -137,12 +139,14 @@ pub fn analytic_values(
     rig: &Rig,
     view: View,
     correlations: &[CorrRef],
+    signals: &[TestSignal],
 ) -> Result<Vec<f64>, DiagnosisError> {
     let cl = rig.closed_loop()?;
     let (p, _) = analytic_correlations(
         &cl,
         &rig.excitation.unbalances,
         rig.excitation.noise.intensity(),
+        signals,
     )?;
     let mut labels: Vec<String> = Vec::new();
     for c in correlations {
@@ -178,8 +182,9 @@ pub fn analytic_msd(
     view: View,
     networks: &[TrainedNetwork],
     correlations: &[CorrRef],
+    signals: &[TestSignal],
 ) -> Result<BTreeMap<String, f64>, DiagnosisError> {
-    let vals = analytic_values(rig, view, correlations)?;
+    let vals = analytic_values(rig, view, correlations, signals)?;
     let wv = WindowValues {
         correlations: correlations.to_vec(),
         rows: vec![vals],
@@ -202,6 +207,7 @@ pub fn signature_table(
     networks: &[TrainedNetwork],
     correlations: &[CorrRef],
     thresholds: &BTreeMap<String, f64>,
+    signals: &[TestSignal],
 ) -> Result<SignatureTable, DiagnosisError> {
     let entries: Result<Vec<SignatureEntry>, DiagnosisError> = candidate_faults(rig)
         .par_iter()
@@ -210,7 +216,7 @@ pub fn signature_table(
                 .map_err(|e| DiagnosisError::Data(e.to_string()))?;
             let stable = faulty.closed_loop()?.require_stable().is_ok();
             let msd = if stable {
-                analytic_msd(&faulty, view, networks, correlations)?
+                analytic_msd(&faulty, view, networks, correlations, signals)?
             } else {
                 BTreeMap::new()
             };

@@ -105,7 +105,22 @@ pub fn train_detector(
     }
     let tick = || progress(Stage::Samples);
     let ts = &settings.training;
-    let train = generate_training_set(rig, &corrs, ts, 0, ts.samples, &tick)?;
+    // With test signals, the detector is trained for the machine as it runs: the periodic
+    // response to the signals is part of every correlation the networks read.
+    let design = match &settings.injection {
+        Some(inj) => Some(crate::analysis::design_injection(
+            &cl,
+            &rig.excitation,
+            inj,
+            settings.calibration.rate_hz,
+        )?),
+        None => None,
+    };
+    let signals = design
+        .as_ref()
+        .map(|d| d.signals.clone())
+        .unwrap_or_default();
+    let train = generate_training_set(rig, &corrs, ts, 0, ts.samples, &tick, &signals)?;
     let validation = generate_training_set(
         rig,
         &corrs,
@@ -113,6 +128,7 @@ pub fn train_detector(
         ts.samples as u64,
         ts.validation_samples,
         &tick,
+        &signals,
     )?;
     // Several candidates per network (their own seeds); keep the one with the lowest worst-case
     // MSD on simulated healthy windows (records distinct from the calibration's).
@@ -131,6 +147,7 @@ pub fn train_detector(
             2,
             ts.unbalance_mass,
             0x5E1E,
+            &signals,
         )?
     } else {
         Vec::new()
@@ -162,6 +179,7 @@ pub fn train_detector(
         &corrs,
         &settings.calibration,
         ts.unbalance_mass,
+        &signals,
     )?;
     progress(Stage::Calibration);
     let mut signatures = Vec::new();
@@ -172,13 +190,13 @@ pub fn train_detector(
             &networks,
             &corrs,
             &calibration.thresholds,
+            &signals,
         )?);
     }
-    let active = match &settings.injection {
-        Some(inj) => Some(super::active::build_active(
+    let active = match design {
+        Some(d) => Some(super::active::build_active_from(
             rig,
-            inj,
-            settings.calibration.rate_hz,
+            d,
             settings.calibration.window_s,
             settings.calibration.seed,
         )?),

@@ -72,7 +72,70 @@ pub fn study_table_text(s: &StudyResult) -> String {
         }
         let _ = writeln!(o);
     }
+    if let Some(a) = &s.active {
+        let _ = writeln!(
+            o,
+            "Tables 4 and 5 under active diagnosis (test signals on {}, beyond the paper)",
+            a.design
+                .signals
+                .iter()
+                .map(|x| x.axis.label())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let _ = writeln!(
+            o,
+            "  {:<32} {:<10} {:<10}  active diagnosis (95 % intervals)",
+            "case", "passive", "active"
+        );
+        for r in &a.rows {
+            let _ = writeln!(
+                o,
+                "  {:<32} {:<10} {:<10}  {}",
+                r.case,
+                format!("{:?}", r.passive_status).to_lowercase(),
+                format!("{:?}", r.diagnosis.status).to_lowercase(),
+                active_faults(&r.diagnosis)
+            );
+        }
+        let _ = writeln!(o);
+    }
     o
+}
+
+/// The faults of an active diagnosis with estimates and intervals, or `healthy`.
+pub fn active_faults(d: &crate::diagnosis::active::ActiveDiagnosis) -> String {
+    if d.faults.is_empty() {
+        return "healthy".into();
+    }
+    d.faults
+        .iter()
+        .map(|f| {
+            let (e, i) = (
+                f.estimate.unwrap_or(f64::NAN),
+                f.interval.unwrap_or([f64::NAN; 2]),
+            );
+            let u = f.unit.clone().unwrap_or_default();
+            if f.kind == crate::fault::FaultKind::SensorGain {
+                format!(
+                    "{} {}: {e:.0} {u} [{:.0}, {:.0}]",
+                    f.kind.name(),
+                    f.axis,
+                    i[0],
+                    i[1]
+                )
+            } else {
+                format!(
+                    "{} {}: {e:.4} {u} [{:.4}, {:.4}]",
+                    f.kind.name(),
+                    f.axis,
+                    i[0],
+                    i[1]
+                )
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// The whole study as Markdown.
@@ -117,6 +180,28 @@ pub fn study_markdown(s: &StudyResult) -> String {
                 );
             }
             let _ = writeln!(o, " {} |", status(r));
+        }
+        let _ = writeln!(o);
+    }
+    if let Some(a) = &s.active {
+        let _ = writeln!(
+            o,
+            "## Tables 4 and 5 under active diagnosis (beyond the paper)\n"
+        );
+        let _ = writeln!(
+            o,
+            "| case | passive (paper's method) | active | estimates (95 % intervals) |"
+        );
+        let _ = writeln!(o, "|---|---|---|---|");
+        for r in &a.rows {
+            let _ = writeln!(
+                o,
+                "| {} | {:?} | {:?} | {} |",
+                r.case,
+                r.passive_status,
+                r.diagnosis.status,
+                active_faults(&r.diagnosis)
+            );
         }
         let _ = writeln!(o);
     }

@@ -15,7 +15,7 @@ use crate::analysis::{
     Covariance, harmonic_correlation, lyapunov_solver, unbalance_response, unit_noise_covariance,
 };
 use crate::closed_loop::ClosedLoop;
-use crate::excitation::Unbalance;
+use crate::excitation::{TestSignal, Unbalance};
 use crate::neural::{
     LinearModel, LinearSettings, LmResult, NetworkModel, NetworkSettings, Termination,
 };
@@ -248,10 +248,14 @@ pub fn analytic_correlations(
     cl: &ClosedLoop,
     unbalances: &[Unbalance],
     noise_intensity: f64,
+    signals: &[TestSignal],
 ) -> Result<(DMatrix<f64>, nalgebra::DVector<nalgebra::Complex<f64>>), ResidualError> {
     cl.require_stable()?;
     let x = unbalance_response(cl, unbalances, cl.speed)?;
     let mut p = harmonic_correlation(&x);
+    if !signals.is_empty() {
+        p += crate::analysis::injection_correlation(cl, signals)?;
+    }
     if noise_intensity > 0.0 {
         let solver = lyapunov_solver(cl)?;
         let (p1, _, _) = unit_noise_covariance(cl, &solver)?;
@@ -271,6 +275,7 @@ pub fn generate_training_set(
     first: u64,
     count: usize,
     progress: &(dyn Fn() + Sync),
+    signals: &[TestSignal],
 ) -> Result<TrainingSet, ResidualError> {
     settings.validate()?;
     let base = rig.closed_loop()?;
@@ -288,7 +293,7 @@ pub fn generate_training_set(
                 noise.reference_force_rms,
                 noise.correlation_time,
             );
-            let (p, _) = analytic_correlations(&cl, &unb, w)?;
+            let (p, _) = analytic_correlations(&cl, &unb, w, signals)?;
             progress();
             Ok((
                 idx.iter().map(|&(a, b)| p[(a, b)]).collect(),

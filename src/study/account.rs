@@ -169,3 +169,91 @@ pub fn account(
     ));
     out
 }
+
+/// The account of the active rows.
+pub fn active_account(a: &super::ActiveStudy, view: View) -> String {
+    let t5: Vec<_> = a.rows.iter().filter(|r| r.table == "table5").collect();
+    let t4: Vec<_> = a.rows.iter().filter(|r| r.table == "table4").collect();
+    let right = |r: &&super::ActiveCase, kind: FaultKind| {
+        let mut want: Vec<String> = axes_of(&r.case);
+        want.sort();
+        let mut got: Vec<String> = r
+            .diagnosis
+            .faults
+            .iter()
+            .filter(|f| f.kind == kind)
+            .map(|f| f.axis.clone())
+            .collect();
+        got.sort();
+        r.diagnosis.status == Status::Fault && got == want && r.diagnosis.faults.len() == want.len()
+    };
+    let worst = |rows: &[&super::ActiveCase]| {
+        rows.iter()
+            .filter_map(|r| r.estimate_error_percent)
+            .fold(0.0, f64::max)
+    };
+    let missed = t5
+        .iter()
+        .filter(|r| r.passive_status == Status::Healthy)
+        .count();
+    let sensor_ambiguous: Vec<String> = a
+        .signatures
+        .iter()
+        .filter(|s| s.view == View::Sensor)
+        .flat_map(|s| s.entries.iter())
+        .filter(|e| !e.indistinguishable_from.is_empty())
+        .map(|e| {
+            format!(
+                "{}:{} with {}",
+                e.kind.name(),
+                e.axis,
+                e.indistinguishable_from.join(", ")
+            )
+        })
+        .collect();
+    let true_ambiguous = a
+        .signatures
+        .iter()
+        .filter(|s| s.view == View::True)
+        .flat_map(|s| s.entries.iter())
+        .filter(|e| !e.indistinguishable_from.is_empty())
+        .count();
+    let added: Vec<String> = a
+        .design
+        .signals
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            format!(
+                "{} +{:.2} um RMS on {:.2} um, {:.0} mV, {:.1} mA",
+                s.axis,
+                1e6 * a.design.added_rms_total[i],
+                1e6 * a.design.unbalance_rms[i],
+                1e3 * a.design.command_rms[i],
+                1e3 * a.design.current_rms[i]
+            )
+        })
+        .collect();
+    format!(
+        "Beyond the paper, with test signals (shaped multisine of method.md section 11 on the z axes: {}), {} view: the bias-current faults the passive networks miss ({missed} of {} rows healthy) are found at exactly the faulty axes and classified as bias-current in {} of {} rows, the bias current estimated within {:.2} % of the truth; the sensor-gain faults keep their diagnosis in {} of {} rows with ks within {:.2} %. The coil current tells amplifier-gain from bias-current faults; the model-computed signature table finds {} indistinguishable pair(s) in the true view and, in the sensor view, {}.",
+        added.join("; "),
+        view.name(),
+        t5.len(),
+        t5.iter()
+            .filter(|r| right(r, FaultKind::BiasCurrent))
+            .count(),
+        t5.len(),
+        worst(&t5),
+        t4.iter()
+            .filter(|r| right(r, FaultKind::SensorGain))
+            .count(),
+        t4.len(),
+        worst(&t4),
+        true_ambiguous,
+        if sensor_ambiguous.is_empty() {
+            "none".to_string()
+        } else {
+            sensor_ambiguous.join("; ")
+        }
+    )
+}

@@ -41,6 +41,8 @@ pub struct StudySettings {
     pub noise_percent: f64,
     /// Measurement view.
     pub view: View,
+    /// Also diagnose the fault cases with test signals (beyond the paper).
+    pub active: bool,
 }
 
 impl Default for StudySettings {
@@ -51,6 +53,7 @@ impl Default for StudySettings {
             window_s: 4.0,
             noise_percent: 30.0,
             view: View::True,
+            active: true,
         }
     }
 }
@@ -99,6 +102,38 @@ pub struct StudyResult {
     pub training_seconds: f64,
     /// Wall time of the whole study (s).
     pub seconds: f64,
+    /// The cases of Tables 4 and 5 under active diagnosis (test signals on the z axes; beyond the
+    /// paper), beside the passive result.
+    #[serde(default)]
+    pub active: Option<ActiveStudy>,
+}
+
+/// Active diagnosis of the study's fault cases.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ActiveStudy {
+    /// The test signals and what they add.
+    pub design: crate::analysis::InjectionDesign,
+    /// One row per case of Tables 4 and 5.
+    pub rows: Vec<ActiveCase>,
+    /// Model-computed indistinguishable pairs per view.
+    pub signatures: Vec<crate::diagnosis::active::ActiveSignatureTable>,
+}
+
+/// One case under active diagnosis.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ActiveCase {
+    /// `table4` or `table5`.
+    pub table: String,
+    /// The case in the fault grammar.
+    pub case: String,
+    /// Seed of the record.
+    pub seed: u64,
+    /// The active diagnosis.
+    pub diagnosis: crate::diagnosis::active::ActiveDiagnosis,
+    /// Status of the passive (paper) diagnosis of the same case, from its table.
+    pub passive_status: crate::diagnosis::Status,
+    /// Largest relative error (%) of the estimates at the faulty axes against the injected truth.
+    pub estimate_error_percent: Option<f64>,
 }
 
 impl StudyResult {
@@ -213,7 +248,16 @@ pub fn run_study(
             .collect::<Vec<_>>()
     };
     let (table3, table4, table5) = (of("table3"), of("table4"), of("table5"));
-    let account = account::account(&detector, &table3, &table4, &table5, settings.view);
+    let active = if settings.active {
+        progress("active");
+        Some(active_study(rig, settings, &table4, &table5)?)
+    } else {
+        None
+    };
+    let mut account = account::account(&detector, &table3, &table4, &table5, settings.view);
+    if let Some(a) = &active {
+        account.push(account::active_account(a, settings.view));
+    }
     Ok(StudyResult {
         settings: settings.clone(),
         version: env!("CARGO_PKG_VERSION").into(),
@@ -224,5 +268,71 @@ pub fn run_study(
         account,
         training_seconds,
         seconds: t0.elapsed().as_secs_f64(),
+        active,
+    })
+}
+
+/// Simulate every fault case of Tables 4 and 5 with test signals on the rig's z axes and
+/// diagnose it actively.
+fn active_study(
+    rig: &Rig,
+    settings: &StudySettings,
+    table4: &[CaseResult],
+    table5: &[CaseResult],
+) -> Result<ActiveStudy, DiagnosisError> {
+    let axes: Vec<crate::bearing::AxisId> = rig
+        .amb_axes()
+        .into_iter()
+        .filter(|a| a.direction == crate::rotor::Direction::Z)
+        .collect();
+    let inj = crate::excitation::InjectionSettings::multisine(axes);
+    let ad =
+        crate::diagnosis::active::build_active(rig, &inj, 1e4, settings.window_s, settings.seed)?;
+    let rows: Result<Vec<ActiveCase>, DiagnosisError> = table4
+        .iter()
+        .chain(table5.iter())
+        .enumerate()
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|(i, r)| {
+            let faults =
+                parse_fault(&r.case).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
+            let mut fr =
+                apply(rig, &faults).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
+            fr.excitation.noise = fr.excitation.noise.at_level(settings.noise_percent);
+            let seed = case_seed(settings.seed, 1000 + i);
+            let spec = crate::diagnosis::active::simulate_active(
+                &fr,
+                &ad,
+                settings.view,
+                settings.window_s * settings.windows as f64,
+                seed,
+            )?;
+            let d = crate::diagnosis::active::diagnose_active(&ad, &spec, settings.view)?;
+            let err = faults
+                .iter()
+                .filter_map(|f| {
+                    let e = d
+                        .faults
+                        .iter()
+                        .find(|x| x.kind == f.kind && x.axis == f.location.to_string())?
+                        .estimate?;
+                    Some(100.0 * ((e - f.value) / f.value).abs())
+                })
+                .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+            Ok(ActiveCase {
+                table: r.table.clone(),
+                case: r.case.clone(),
+                seed,
+                diagnosis: d,
+                passive_status: r.diagnosis.status,
+                estimate_error_percent: err,
+            })
+        })
+        .collect();
+    Ok(ActiveStudy {
+        design: ad.design.clone(),
+        rows: rows?,
+        signatures: ad.signatures.clone(),
     })
 }
