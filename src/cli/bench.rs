@@ -272,9 +272,64 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         Ok(())
     })?;
     row(
-        "reproduce (training + Tables 3-5, 15 cases x 8 windows of 4 s)",
+        "reproduce (training, Tables 3-5 and their active diagnosis)",
         format!("{t:.2} s"),
         "aim < 10 s",
+    );
+    println!("\nActive diagnosis (multisine on z1, z4, 10 %, 30 % noise)");
+    use ambfdi::diagnosis::active::{build_active, diagnose_active, simulate_active};
+    let axes: Vec<ambfdi::bearing::AxisId> = rig
+        .amb_axes()
+        .into_iter()
+        .filter(|a| a.direction == ambfdi::rotor::Direction::Z)
+        .collect();
+    let ad = build_active(
+        &rig,
+        &ambfdi::excitation::InjectionSettings::multisine(axes),
+        1e4,
+        4.0,
+        1,
+    )?;
+    let faulty = ambfdi::fault::apply(&rig, &ambfdi::fault::parse_fault("bias-current:z1=0.25")?)?;
+    let spec = simulate_active(&faulty, &ad, View::True, 4.0, 3)?;
+    let t = best(5, || {
+        diagnose_active(&ad, &spec, View::True)?;
+        Ok(())
+    })?;
+    row(
+        "diagnosis of a 4 s window (spectra given), per injected axis",
+        format!("{:.2} ms", 1e3 * t / 2.0),
+        "",
+    );
+    let seeds: u64 = if a.quick { 5 } else { 20 };
+    let mut shortest = None;
+    for w in [0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 3.0, 4.0] {
+        let mut worst: f64 = 0.0;
+        for seed in 0..seeds {
+            let spec = simulate_active(&faulty, &ad, View::True, w, 100 + seed)?;
+            let d = diagnose_active(&ad, &spec, View::True)?;
+            let e = d
+                .axes
+                .iter()
+                .find(|x| x.axis.label() == "z1")
+                .map(|x| x.fit.bias_current.value)
+                .unwrap_or(f64::NAN);
+            worst = worst.max((e / 0.25 - 1.0).abs());
+        }
+        if worst < 0.01 {
+            shortest = Some((w, worst));
+            break;
+        }
+    }
+    row(
+        &format!(
+            "shortest window with the bias current (ki) within 1 % in {seeds} of {seeds} records"
+        ),
+        match shortest {
+            Some((w, e)) => format!("{w} s ({:.2} %)", 100.0 * e),
+            None => "> 4 s".into(),
+        },
+        "",
     );
     Ok(())
 }
