@@ -4,7 +4,7 @@
 
 mod figures;
 mod html;
-mod markdown;
+pub mod markdown;
 mod sections;
 
 use std::path::{Path, PathBuf};

@@ -508,6 +508,48 @@ pub(super) fn study_section(pg: &mut Page, s: &StudyResult, figs: &[Figure]) {
     if let Some(f) = find(figs, "study_msd") {
         pg.figure(f, "MSD (%) of the paper's four networks for every case: ours (solid) beside the published value (lighter), with each network's threshold as a black mark, on a log scale; values below the axis are drawn at it.");
     }
+    if let Some(a) = &s.active {
+        pg.el(
+            "h3",
+            "Tables 4 and 5 under active diagnosis (beyond the paper)",
+        );
+        pg.p(&format!(
+            "Test signals (the shaped multisine of method.md section 11) added to the amplifier commands of {}; the plant, controller and amplifier rows at the test lines give the sensor gain, bias current and amplifier gain of each injected axis with 95 % intervals. The passive column is the paper's method on the same fault.",
+            a.design
+                .signals
+                .iter()
+                .enumerate()
+                .map(|(i, x)| format!(
+                    "{} (+{} um RMS on {} um, {} mV, {} mA)",
+                    x.axis,
+                    num(1e6 * a.design.added_rms_total[i], 3),
+                    num(1e6 * a.design.unbalance_rms[i], 3),
+                    num(1e3 * a.design.command_rms[i], 3),
+                    num(1e3 * a.design.current_rms[i], 3)
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+        let body: Vec<Vec<Cell>> = a
+            .rows
+            .iter()
+            .map(|r| {
+                vec![
+                    Cell {
+                        nowrap: true,
+                        ..code(r.case.clone())
+                    },
+                    t(format!("{:?}", r.passive_status).to_lowercase()),
+                    t(format!("{:?}", r.diagnosis.status).to_lowercase()),
+                    t(crate::report::markdown::active_faults(&r.diagnosis)),
+                ]
+            })
+            .collect();
+        pg.table(
+            &["case", "passive", "active", "estimates (95 % intervals)"],
+            &body,
+        );
+    }
     pg.h2("account", "What reproduces, and why");
     pg.raw("<ul>\n");
     for a in &s.account {
