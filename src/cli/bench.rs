@@ -131,7 +131,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             Ok(())
         })?;
         let aim = if cl.n_states() == 416 {
-            "aim: no slower than scipy (~0.12 s here)"
+            "aim: no slower than scipy (150 ms 1 thread, 213 ms 2 threads on this matrix here)"
         } else {
             ""
         };
