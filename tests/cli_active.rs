@@ -44,7 +44,7 @@ fn injected_records_carry_the_signals_and_detect_reports_estimates() {
     let meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("f.meta.json")).unwrap()).unwrap();
     assert_eq!(meta["injection"]["axes"][1], "z4");
-    let o = run(&[
+    let v = run_json(&[
         "detect",
         "--detector",
         det.to_str().unwrap(),
@@ -52,8 +52,6 @@ fn injected_records_carry_the_signals_and_detect_reports_estimates() {
         faulty.to_str().unwrap(),
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["diagnosis"]["status"], "fault", "{v}");
     let f = &v["diagnosis"]["faults"][0];
     assert_eq!(f["kind"], "bias-current");

@@ -74,7 +74,7 @@ fn detect_finds_a_fault_that_simulate_wrote() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("faulty.meta.json")).unwrap())
             .unwrap();
     assert_eq!(meta["faults"][0], "sensor-gain:z4=16000");
-    let o = run(&[
+    let v = run_json(&[
         "detect",
         "--detector",
         det.to_str().unwrap(),
@@ -82,10 +82,8 @@ fn detect_finds_a_fault_that_simulate_wrote() {
         healthy.to_str().unwrap(),
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["diagnosis"]["status"], "healthy", "{v}");
-    let o = run(&[
+    let v = run_json(&[
         "detect",
         "--detector",
         det.to_str().unwrap(),
@@ -93,8 +91,6 @@ fn detect_finds_a_fault_that_simulate_wrote() {
         faulty.to_str().unwrap(),
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["diagnosis"]["status"], "fault", "{v}");
     let f = &v["diagnosis"]["faults"][0];
     assert_eq!(f["kind"], "sensor-gain");
@@ -244,9 +240,7 @@ fn detect_refuses_bad_data_and_bad_detectors() {
 #[test]
 fn reproduce_json_holds_every_row() {
     let dir = scratch("repro");
-    let o = run(&["reproduce", "--json", "--out", dir.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let v = run_json(&["reproduce", "--json", "--out", dir.to_str().unwrap()]);
     let t = &v["tables"];
     assert_eq!(t["table3"].as_array().unwrap().len(), 3);
     assert_eq!(t["table4"].as_array().unwrap().len(), 6);

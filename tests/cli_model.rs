@@ -12,9 +12,7 @@ fn rig_default_prints_a_commented_rig_with_units() {
 
 #[test]
 fn model_json_contract() {
-    let o = run(&["model", "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let v = run_json(&["model", "--json"]);
     assert_eq!(v["n_dof"], 16);
     assert_eq!(v["n_states"], 56);
     assert_eq!(v["stable"], true);
@@ -75,18 +73,14 @@ fn free_free_rig_reports_rigid_body_modes_as_not_stable() {
     let end = rig.find("[operation]").unwrap();
     let text = format!("{}{}", &rig[..cut], &rig[end..]);
     let path = write(&dir, "ff.toml", &text);
-    let o = run(&["model", "--config", &path, "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let v = run_json(&["model", "--config", &path, "--json"]);
     assert_eq!(v["stable"], false);
     assert_eq!(v["n_states"], 32);
 }
 
 #[test]
 fn campbell_json_lists_each_speed() {
-    let o = run(&["campbell", "--speeds", "0:3000:1000", "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let v = run_json(&["campbell", "--speeds", "0:3000:1000", "--json"]);
     let pts = v["points"].as_array().unwrap();
     assert_eq!(pts.len(), 4);
     assert_eq!(pts[3]["speed_rpm"], 3000.0);

@@ -13,9 +13,7 @@ fn weak_rig(dir: &std::path::Path) -> String {
 
 #[test]
 fn covariance_json_contract() {
-    let o = run(&["covariance", "--json", "--noise", "20", "--speed", "2800"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let v = run_json(&["covariance", "--json", "--noise", "20", "--speed", "2800"]);
     let n = v["state_labels"].as_array().unwrap().len();
     assert_eq!(n, 56);
     for key in ["P", "P_noise", "P_harmonic", "A", "Q"] {
@@ -101,7 +99,7 @@ fn correlate_reads_what_simulate_wrote() {
         a.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = run(&[
+    let v = run_json(&[
         "correlate",
         "--data",
         a.to_str().unwrap(),
@@ -109,8 +107,6 @@ fn correlate_reads_what_simulate_wrote() {
         "1",
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["labels"].as_array().unwrap().len(), 3);
     let w = v["windows"].as_array().unwrap();
     assert_eq!(w.len(), 2);
@@ -120,7 +116,7 @@ fn correlate_reads_what_simulate_wrote() {
     // Within a few percent of the analytic 2.4037e-11 m^2 (1 s windows scatter about 2 %).
     assert!((z1z1 / 2.4037e-11 - 1.0).abs() < 0.1, "R(z1,z1) = {z1z1:e}");
     assert_eq!(r[0][1], r[1][0]);
-    let o = run(&[
+    let v = run_json(&[
         "correlate",
         "--data",
         a.to_str().unwrap(),
@@ -132,8 +128,6 @@ fn correlate_reads_what_simulate_wrote() {
         "z1:z1",
         "--json",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     let lag = v["windows"][0]["lagged"][0]["R"].as_array().unwrap();
     assert_eq!(lag.len(), 11);
     assert!((lag[0].as_f64().unwrap() - z1z1).abs() < 1e-6 * z1z1);

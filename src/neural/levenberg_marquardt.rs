@@ -601,16 +601,7 @@ pub fn train_from<O: Observer + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn sine(n: usize) -> (Vec<Vec<f64>>, Vec<f64>) {
-        let x: Vec<f64> = (0..n)
-            .map(|i| -3.0 + 6.0 * i as f64 / (n - 1) as f64)
-            .collect();
-        (
-            x.iter().map(|&v| vec![v]).collect(),
-            x.iter().map(|v| v.sin()).collect(),
-        )
-    }
+    use crate::neural::tests::sine;
 
     #[test]
     fn deterministic_for_seed_and_thread_count() {

@@ -492,7 +492,8 @@ mod tests {
         (s / n as f64).sqrt()
     }
 
-    fn sine(n: usize) -> (Vec<Vec<f64>>, Vec<f64>) {
+    /// Samples of sin on [-3, 3]: a smooth one-input target for the trainers' tests.
+    pub(super) fn sine(n: usize) -> (Vec<Vec<f64>>, Vec<f64>) {
         let x: Vec<f64> = (0..n)
             .map(|i| -3.0 + 6.0 * i as f64 / (n - 1) as f64)
             .collect();
