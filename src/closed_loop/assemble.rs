@@ -186,13 +186,19 @@ impl LoopStructure {
 
     /// The stiffness with the controllers' feed-through `ki kp Dc ks` folded in.
     pub fn k_effective(&self) -> DMatrix<f64> {
-        let mut k_eff = self.k.clone();
-        for ax in &self.axes {
-            let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
-            k_eff[(ax.dof, ax.dof)] -= fb;
-        }
-        k_eff
+        fold_feed_through(&self.k, &self.axes)
     }
+}
+
+/// `K - sum over axes of ki kp Dc ks` at each AMB DOF: the stiffness the state matrix's
+/// displacement block sees once the controllers' direct feed-through is folded in.
+fn fold_feed_through(k: &DMatrix<f64>, axes: &[AmbAxis]) -> DMatrix<f64> {
+    let mut k_eff = k.clone();
+    for ax in axes {
+        let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
+        k_eff[(ax.dof, ax.dof)] -= fb;
+    }
+    k_eff
 }
 
 impl ClosedLoop {
@@ -265,6 +271,11 @@ impl ClosedLoop {
     /// Number of states.
     pub fn n_states(&self) -> usize {
         self.a.nrows()
+    }
+
+    /// The stiffness with the controllers' feed-through `ki kp Dc ks` folded in.
+    pub fn k_effective(&self) -> DMatrix<f64> {
+        fold_feed_through(&self.k, &self.axes)
     }
 
     /// Index of a state by label.

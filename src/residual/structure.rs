@@ -34,12 +34,7 @@ impl DescriptorForm {
         for i in 0..n {
             a[(i, n + i)] = 1.0;
         }
-        let mut k_eff = cl.k.clone();
-        for ax in &cl.axes {
-            k_eff[(ax.dof, ax.dof)] -=
-                ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
-        }
-        a.view_mut((n, 0), (n, n)).copy_from(&(-k_eff));
+        a.view_mut((n, 0), (n, n)).copy_from(&(-cl.k_effective()));
         a.view_mut((n, n), (n, n)).copy_from(&(-(&cl.c + &cl.g)));
         for ax in &cl.axes {
             let o = ax.state_offset;
