@@ -451,13 +451,12 @@ pub fn simulate_active(
 }
 
 /// Candidate faults of the active signature: each kind at each injected axis.
-fn candidates(rig: &Rig, ad: &ActiveDetector) -> Vec<Fault> {
+fn candidates(ad: &ActiveDetector) -> Vec<Fault> {
     let mut v = Vec::new();
     for s in &ad.design.signals {
         let Some(i) = ad.model.axes.iter().position(|a| *a == s.axis) else {
             continue;
         };
-        let _ = rig;
         for (kind, value) in [
             (
                 FaultKind::SensorGain,
@@ -568,7 +567,7 @@ pub fn build_active_from(
     let mut signatures = Vec::new();
     for view in [View::True, View::Sensor] {
         let mut entries = Vec::new();
-        for f in candidates(rig, &ad) {
+        for f in candidates(&ad) {
             let faulty = apply(rig, std::slice::from_ref(&f))
                 .map_err(|e| DiagnosisError::Settings(e.to_string()))?;
             let clf = faulty.closed_loop()?;
