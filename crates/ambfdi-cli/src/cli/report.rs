@@ -1,0 +1,219 @@
+//! `report`: figures and an HTML page of a rig, its detector and optionally a record's diagnosis;
+//! and the report of `reproduce --report`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+
+use super::args::ReportArgs;
+use super::detector::{load_detector, windows_from_csv};
+use super::model::load;
+use super::progress::bar;
+use super::signals::view_arg;
+use crate::report::{
+    RecordSection, ReportInput, ReportSettings, bearing_channels, build_report, trace_from_sink,
+    write_report,
+};
+use ambfdi::config::{self, RigConfig};
+use ambfdi::diagnosis::{Detector, detect, train_detector};
+use ambfdi::record::{read_csv, read_csv_header};
+use ambfdi::simulation::{SampleSink, SimulationError, VecSink};
+use ambfdi::study::StudyResult;
+
+/// The command line as typed (program name shortened to `ambfdi`).
+fn command_line() -> String {
+    let mut v = vec!["ambfdi".to_string()];
+    v.extend(std::env::args().skip(1));
+    v.join(" ")
+}
+
+/// Keeps the first `limit` samples and ignores the rest.
+struct FirstSamples {
+    limit: usize,
+    kept: VecSink,
+}
+
+impl SampleSink for FirstSamples {
+    fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
+        if self.kept.t.len() < self.limit {
+            self.kept.accept(k, t, y)?;
+        }
+        Ok(())
+    }
+}
+
+/// Diagnose a record and keep its first samples at the bearings.
+fn record_section(
+    d: &Detector,
+    cfg: &RigConfig,
+    data: &Path,
+    view: ambfdi::simulation::View,
+    window: Option<f64>,
+    seconds: f64,
+) -> Result<RecordSection> {
+    let window_s = match window {
+        None => d.calibration.window_s,
+        Some(w) if w.is_finite() && w > 0.0 => w,
+        Some(w) => bail!("--window {w}: the window must be a positive duration (s)"),
+    };
+    let (values, leftover, rate) = windows_from_csv(d, data, window_s)?;
+    let detection = detect(d, &values, view, window_s)?;
+    let name = data
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_else(|| data.display().to_string());
+    let header = read_csv_header(data)?;
+    let labels: Vec<String> = bearing_channels(&cfg.rig)
+        .into_iter()
+        .flat_map(|(y, z)| [y, z])
+        .collect();
+    let missing: Vec<&String> = labels.iter().filter(|l| !header.contains(l)).collect();
+    let (trace, note) = if labels.is_empty() {
+        (
+            None,
+            Some("The rig has no bearing: no signals shown.".to_string()),
+        )
+    } else if !missing.is_empty() {
+        (
+            None,
+            Some(format!(
+                "The record has no column {}: its signals are not shown.",
+                missing
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        )
+    } else {
+        let mut sink = FirstSamples {
+            limit: ((seconds * rate).round() as usize).max(2),
+            kept: VecSink::default(),
+        };
+        read_csv(data, Some(&labels), &mut sink)?;
+        (
+            Some(trace_from_sink(
+                &format!("record {name}"),
+                &labels,
+                &sink.kept,
+            )),
+            None,
+        )
+    };
+    Ok(RecordSection {
+        name,
+        detection,
+        leftover_samples: leftover,
+        trace,
+        note,
+    })
+}
+
+/// Build and write a report; prints where it went.
+fn make_report(input: &ReportInput, out: &Path) -> Result<()> {
+    let t0 = Instant::now();
+    let pb = bar(3, "report");
+    let report = build_report(input, &|_| pb.inc(1))?;
+    pb.finish_and_clear();
+    write_report(out, &report)
+        .with_context(|| format!("writing the report into {}", out.display()))?;
+    eprintln!(
+        "wrote {} and {} figures (SVG and PNG) in {:.2} s",
+        out.join("index.html").display(),
+        report.figures.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The report of a study (`reproduce --report DIR`).
+pub fn study_report(cfg: &RigConfig, result: &StudyResult, out: &Path) -> Result<()> {
+    let input = ReportInput {
+        rig: &cfg.rig,
+        rig_source: cfg.source_name.clone(),
+        detector: &result.detector,
+        study: Some(result),
+        record: None,
+        settings: ReportSettings {
+            seed: result.settings.seed,
+            noise_percent: Some(result.settings.noise_percent),
+            view: result.settings.view,
+            ..ReportSettings::default()
+        },
+        command: command_line(),
+    };
+    make_report(&input, out)
+}
+
+pub fn report_cmd(a: ReportArgs) -> Result<()> {
+    let view = view_arg(&a.view)?;
+    if a.window.is_some() && a.data.is_none() {
+        bail!("--window applies to the record of --data, and there is none");
+    }
+    if let Some(p) = a.data.as_ref().filter(|p| !p.is_file()) {
+        bail!("--data {}: no such file", p.display());
+    }
+    let (cfg, detector) = match &a.detector {
+        Some(p) => {
+            let d = load_detector(p)?;
+            let cfg = match &a.config.config {
+                Some(c) => {
+                    let cfg = config::load(Some(c))?;
+                    if cfg.rig.hash() != d.rig_hash {
+                        bail!(
+                            "the detector was trained for rig `{}` (hash {}), but {} describes `{}` (hash {}); train a detector for this rig or leave out --config",
+                            d.rig_name,
+                            d.rig_hash,
+                            c.display(),
+                            cfg.rig.name,
+                            cfg.rig.hash()
+                        );
+                    }
+                    cfg
+                }
+                None => config::parse(&d.rig_toml, &format!("the rig stored in {}", p.display()))
+                    .with_context(|| format!("{}: the stored rig file", p.display()))?,
+            };
+            (cfg, d)
+        }
+        None => {
+            let cfg = load(&a.config)?;
+            let mut s = config::detector_settings(&cfg)?;
+            s.training.seed = a.seed;
+            s.training.network.lm.seed = a.seed;
+            s.calibration.seed = a.seed;
+            let total = (s.training.samples + s.training.validation_samples) as u64 + 3;
+            let pb = bar(total, "train");
+            let d = train_detector(&cfg.rig, &cfg.text, &s, &|_| pb.inc(1))?;
+            pb.finish_and_clear();
+            (cfg, d)
+        }
+    };
+    let settings = ReportSettings {
+        seed: a.seed,
+        view,
+        ..ReportSettings::default()
+    };
+    let record = match &a.data {
+        Some(p) => Some(record_section(
+            &detector,
+            &cfg,
+            p,
+            view,
+            a.window,
+            settings.signal_seconds,
+        )?),
+        None => None,
+    };
+    let input = ReportInput {
+        rig: &cfg.rig,
+        rig_source: cfg.source_name.clone(),
+        detector: &detector,
+        study: None,
+        record,
+        settings,
+        command: command_line(),
+    };
+    make_report(&input, &a.out)
+}

@@ -1,0 +1,123 @@
+//! `reproduce`: the paper's study on the embedded rig.
+
+use anyhow::{Context, Result};
+use serde_json::json;
+
+use super::args::ReproduceArgs;
+use super::output::json_text;
+use super::progress::bar;
+use crate::report::{study_markdown, study_table_text};
+use ambfdi::config;
+use ambfdi::record::write_atomic;
+use ambfdi::study::{CaseResult, StudySettings, run_study};
+
+fn row_json(r: &CaseResult) -> serde_json::Value {
+    let mut v = json!({
+        "case": r.case,
+        "noise_percent": r.noise_percent,
+        "msd": r.msd,
+        "paper": r.paper,
+        "level": r.level,
+        "msd_all": r.msd_all,
+        "seed": r.seed,
+        "diagnosis": r.diagnosis,
+    });
+    if r.table == "table3" {
+        v.as_object_mut().map(|o| o.remove("case"));
+    }
+    v
+}
+
+pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
+    if a.windows < 2 {
+        anyhow::bail!(
+            "--windows {}: at least 2 windows per case are needed",
+            a.windows
+        );
+    }
+    if let Some(dir) = &a.report {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--report {}: cannot create the directory", dir.display()))?;
+    }
+    let cfg = config::load(None)?;
+    let ds = config::detector_settings(&cfg)?;
+    let settings = StudySettings {
+        seed: a.seed,
+        windows: a.windows,
+        ..StudySettings::default()
+    };
+    let pb = bar(21, "reproduce");
+    let result = run_study(&cfg.rig, &cfg.text, &ds, &settings, &|_| pb.inc(1))?;
+    pb.finish_and_clear();
+    let v = json!({
+        "tool": "ambfdi",
+        "version": result.version,
+        "seed": result.settings.seed,
+        "windows": result.settings.windows,
+        "window_s": result.settings.window_s,
+        "view": result.settings.view.name(),
+        "training_seconds": result.training_seconds,
+        "seconds": result.seconds,
+        "thresholds": result.detector.calibration.thresholds,
+        "tables": {
+            "table3": result.table3.iter().map(row_json).collect::<Vec<_>>(),
+            "table4": result.table4.iter().map(row_json).collect::<Vec<_>>(),
+            "table5": result.table5.iter().map(row_json).collect::<Vec<_>>(),
+        },
+        "account": result.account,
+        "active": result.active.as_ref().map(|a| json!({
+            "axes": a.design.signals.iter().map(|s| s.axis.label()).collect::<Vec<_>>(),
+            "added_rms_m": a.design.added_rms_total,
+            "command_rms_v": a.design.command_rms,
+            "current_rms_a": a.design.current_rms,
+            "rows": a.rows.iter().map(|r| json!({
+                "table": r.table,
+                "case": r.case,
+                "passive_status": r.passive_status,
+                "diagnosis": r.diagnosis,
+                "estimate_error_percent": r.estimate_error_percent,
+            })).collect::<Vec<_>>(),
+        })),
+    });
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        write_atomic(&dir.join("reproduce.json"), json_text(&v).as_bytes())?;
+        write_atomic(
+            &dir.join("reproduce.md"),
+            study_markdown(&result).as_bytes(),
+        )?;
+    }
+    if let Some(p) = &a.save_detector {
+        write_atomic(p, result.detector.to_json().as_bytes())?;
+    }
+    if let Some(dir) = &a.report {
+        super::report::study_report(&cfg, &result, dir)?;
+    }
+    if a.json {
+        print!("{}", json_text(&v));
+        return Ok(());
+    }
+    println!(
+        "ambfdi {} reproduce: Silva & Pederiva, Tables 3-5, on the embedded reference rig (seed {}, {} windows of {} s per case, {} view)\n",
+        result.version,
+        result.settings.seed,
+        result.settings.windows,
+        result.settings.window_s,
+        result.settings.view.name()
+    );
+    print!("{}", study_table_text(&result));
+    println!("What reproduces, and why:");
+    for line in &result.account {
+        println!("  - {line}");
+    }
+    println!(
+        "\ntraining {:.2} s, whole study {:.2} s{}",
+        result.training_seconds,
+        result.seconds,
+        a.out
+            .as_ref()
+            .map(|d| format!("; wrote {}/reproduce.md and reproduce.json", d.display()))
+            .unwrap_or_default()
+    );
+    Ok(())
+}
