@@ -52,8 +52,8 @@ fn injected_records_carry_the_signals_and_detect_reports_estimates() {
         faulty.to_str().unwrap(),
         "--json",
     ]);
-    assert_eq!(v["diagnosis"]["status"], "fault", "{v}");
-    let f = &v["diagnosis"]["faults"][0];
+    assert_eq!(v["status"], "fault", "{v}");
+    let f = &v["faults"][0];
     assert_eq!(f["kind"], "bias-current");
     assert_eq!(f["axis"], "z4");
     assert_eq!(f["unit"], "A");
@@ -61,6 +61,28 @@ fn injected_records_carry_the_signals_and_detect_reports_estimates() {
     assert!((e - 0.25).abs() < 0.0025, "estimate {e}");
     let i = f["interval"].as_array().unwrap();
     assert!(i[0].as_f64().unwrap() < e && e < i[1].as_f64().unwrap());
+    // `report` diagnoses the same files through the same path: the same document, byte for byte.
+    let rep = dir.join("rep");
+    let o = run(&[
+        "report",
+        "--detector",
+        det.to_str().unwrap(),
+        "--data",
+        faulty.to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let from_report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(from_report, v, "report and detect disagree");
+    let page = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(page.contains("bias current z4"), "the page names the fault");
+    assert!(
+        page.contains("test-signal finding"),
+        "the page shows the test-signal rows"
+    );
     // A passive record does not fit a detector trained with the signals on.
     let passive = dir.join("p.csv");
     assert!(

@@ -82,7 +82,7 @@ fn detect_finds_a_fault_that_simulate_wrote() {
         healthy.to_str().unwrap(),
         "--json",
     ]);
-    assert_eq!(v["diagnosis"]["status"], "healthy", "{v}");
+    assert_eq!(v["status"], "healthy", "{v}");
     let v = run_json(&[
         "detect",
         "--detector",
@@ -91,16 +91,15 @@ fn detect_finds_a_fault_that_simulate_wrote() {
         faulty.to_str().unwrap(),
         "--json",
     ]);
-    assert_eq!(v["diagnosis"]["status"], "fault", "{v}");
-    let f = &v["diagnosis"]["faults"][0];
+    assert_eq!(v["status"], "fault", "{v}");
+    let f = &v["faults"][0];
     assert_eq!(f["kind"], "sensor-gain");
     assert_eq!(f["axis"], "z4");
-    assert!(v["msd"]["A4c"].as_f64().unwrap() > v["thresholds"]["A4c"].as_f64().unwrap());
+    let p = &v["passive"];
+    assert!(p["msd"]["A4c"].as_f64().unwrap() > p["thresholds"]["A4c"].as_f64().unwrap());
     assert!(
-        v["diagnosis"]["text"]
-            .as_str()
-            .unwrap()
-            .contains("sensor-gain")
+        v["text"].as_str().unwrap().contains("sensor gain z4"),
+        "{v}"
     );
     let o = run(&[
         "detect",

@@ -271,9 +271,29 @@ fn a_report_of_a_record_diagnoses_it_and_shows_its_signals() {
     let text = check_page(&out);
     assert!(text.contains("Diagnosis of the record r.csv"), "{text}");
     assert!(
-        text.contains("sensor-gain:z1"),
+        text.contains("sensor gain z1"),
         "the diagnosis names the fault"
     );
+    // The same files through `detect`: the same diagnosis.
+    let v: serde_json::Value = serde_json::from_slice(
+        &run(&[
+            "detect",
+            "--detector",
+            detector(),
+            "--data",
+            data.to_str().unwrap(),
+            "--window",
+            "1",
+            "--json",
+        ])
+        .stdout,
+    )
+    .unwrap();
+    let from_report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(from_report, v, "report and detect disagree");
+    assert_eq!(v["status"], "fault", "{v}");
     assert!(
         !out.join("study_msd.svg").exists(),
         "no study without reproduce"

@@ -6,10 +6,8 @@ use std::sync::OnceLock;
 
 use ambfdi::bearing::AxisId;
 use ambfdi::config::{DEFAULT_RIG, parse};
-use ambfdi::diagnosis::Status;
-use ambfdi::diagnosis::active::{
-    ActiveDetector, ActiveDiagnosis, build_active, diagnose_active, simulate_active,
-};
+use ambfdi::diagnosis::active::{ActiveDetector, build_active};
+use ambfdi::diagnosis::{Detector, Diagnosis, Note, RecordSettings, Status, simulate_evidence};
 use ambfdi::excitation::InjectionSettings;
 use ambfdi::fault::{FaultKind, apply, parse_fault};
 use ambfdi::rig::Rig;
@@ -30,8 +28,14 @@ fn active() -> &'static ActiveDetector {
     })
 }
 
-/// 8 windows of 4 s at `noise` %, the study's record.
-fn diagnose(case: &str, noise: f64, seed: u64, view: View) -> ActiveDiagnosis {
+/// A detector with the test signals only.
+fn detector() -> &'static Detector {
+    static D: OnceLock<Detector> = OnceLock::new();
+    D.get_or_init(|| Detector::active_only(&rig(), active().clone()))
+}
+
+/// 8 windows of 4 s at `noise` %, the study's record, diagnosed through the library's one path.
+fn diagnose(case: &str, noise: f64, seed: u64, view: View) -> Diagnosis {
     let faults = if case.is_empty() {
         vec![]
     } else {
@@ -39,30 +43,37 @@ fn diagnose(case: &str, noise: f64, seed: u64, view: View) -> ActiveDiagnosis {
     };
     let mut r = apply(&rig(), &faults).unwrap();
     r.excitation.noise = r.excitation.noise.at_level(noise);
-    let spec = simulate_active(&r, active(), view, 32.0, seed).unwrap();
-    diagnose_active(active(), &spec, view).unwrap()
+    let settings = RecordSettings {
+        rate_hz: 1e4,
+        window_s: 4.0,
+        windows: 8,
+        seed,
+        view,
+    };
+    let evidence = simulate_evidence(detector(), &r, &settings).unwrap();
+    ambfdi::diagnosis::diagnose(detector(), &evidence).unwrap()
 }
 
-fn check_found(case: &str, kind: FaultKind, d: &ActiveDiagnosis, tolerance: f64) {
+fn check_found(case: &str, kind: FaultKind, d: &Diagnosis, tolerance: f64) {
     let faults = parse_fault(case).unwrap();
-    assert_eq!(d.status, Status::Fault, "{case}: {}", d.text);
-    assert_eq!(d.faults.len(), faults.len(), "{case}: {}", d.text);
+    assert_eq!(d.status, Status::Fault, "{case}: {d}");
+    assert_eq!(d.faults.len(), faults.len(), "{case}: {d}");
     for f in &faults {
         let got = d
             .faults
             .iter()
-            .find(|x| x.axis == f.location.to_string())
-            .unwrap_or_else(|| panic!("{case}: nothing at {}: {}", f.location, d.text));
-        assert_eq!(got.kind, kind, "{case}: {}", d.text);
+            .find(|x| x.location == f.location)
+            .unwrap_or_else(|| panic!("{case}: nothing at {}: {d}", f.location));
+        assert_eq!(got.kind, kind, "{case}: {d}");
         let e = got.estimate.unwrap();
         assert!(
-            ((e - f.value) / f.value).abs() < tolerance,
-            "{case}: estimate {e}, truth {}",
+            ((e.value - f.value) / f.value).abs() < tolerance,
+            "{case}: estimate {}, truth {}",
+            e.value,
             f.value
         );
-        let i = got.interval.unwrap();
-        assert!(i[0] <= e && e <= i[1]);
-        assert_eq!(got.unit.as_deref(), Some(kind.unit()));
+        assert!(e.interval[0] <= e.value && e.value <= e.interval[1]);
+        assert_eq!(e.unit, kind.unit());
     }
 }
 
@@ -115,12 +126,14 @@ fn the_sensor_view_cannot_tell_sensor_from_bias_faults_and_says_so() {
     let entry = table
         .entries
         .iter()
-        .find(|e| e.test_fault.starts_with("sensor-gain:z1"))
+        .find(|e| e.test_fault.to_grammar().starts_with("sensor-gain:z1"))
         .unwrap();
-    assert_eq!(
-        entry.indistinguishable_from,
-        vec!["bias-current:z1".to_string()]
-    );
+    let partners: Vec<String> = entry
+        .indistinguishable_from
+        .iter()
+        .map(|f| f.key())
+        .collect();
+    assert_eq!(partners, vec!["bias-current:z1".to_string()]);
     let truth = active().signature(View::True).unwrap();
     assert!(
         truth
@@ -131,17 +144,27 @@ fn the_sensor_view_cannot_tell_sensor_from_bias_faults_and_says_so() {
     );
     // ... is what the tool reports on a record: located, kind ambiguous.
     let d = diagnose("sensor-gain:z1=16000", 30.0, 401, View::Sensor);
-    assert_eq!(d.status, Status::Ambiguous, "{}", d.text);
-    assert!(d.faults.iter().all(|f| f.axis == "z1"), "{}", d.text);
-    let kinds: Vec<FaultKind> = d.faults.iter().map(|f| f.kind).collect();
+    assert_eq!(d.status, Status::Ambiguous, "{d}");
+    assert_eq!(d.hypotheses.len(), 2, "{d}");
+    let candidates = d.candidates();
+    assert!(
+        candidates.iter().all(|f| f.location.to_string() == "z1"),
+        "{d}"
+    );
+    let kinds: Vec<FaultKind> = candidates.iter().map(|f| f.kind).collect();
     assert!(kinds.contains(&FaultKind::SensorGain) && kinds.contains(&FaultKind::BiasCurrent));
-    assert!(d.text.contains("cannot tell apart"), "{}", d.text);
-    let sensor = d
-        .faults
+    assert!(
+        d.notes
+            .iter()
+            .any(|n| matches!(n, Note::Indistinguishable { .. })),
+        "{d}"
+    );
+    assert!(d.to_string().contains("cannot tell apart"), "{d}");
+    let sensor = candidates
         .iter()
         .find(|f| f.kind == FaultKind::SensorGain)
         .unwrap();
-    assert!((sensor.estimate.unwrap() - 16000.0).abs() < 160.0);
+    assert!((sensor.estimate.unwrap().value - 16000.0).abs() < 160.0);
 }
 
 #[test]
@@ -160,8 +183,7 @@ fn no_false_alarm_from_noise_or_unbalance() {
             assert_eq!(
                 d.status,
                 Status::Healthy,
-                "[{case}] {noise} % {view:?}: {}",
-                d.text
+                "[{case}] {noise} % {view:?}: {d}"
             );
         }
     }

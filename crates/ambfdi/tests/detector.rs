@@ -5,7 +5,8 @@ use std::sync::OnceLock;
 
 use ambfdi::config::{DEFAULT_RIG, detector_settings, parse};
 use ambfdi::diagnosis::{
-    Detector, DetectorError, RecordSettings, Status, detect, simulate_windows, train_detector,
+    Detector, DetectorError, Diagnosis, RecordSettings, Status, diagnose, simulate_evidence,
+    train_detector,
 };
 use ambfdi::fault::{FaultKind, apply, parse_fault};
 use ambfdi::rig::Rig;
@@ -20,11 +21,11 @@ fn detector() -> &'static Detector {
     D.get_or_init(|| {
         let cfg = parse(DEFAULT_RIG, "default").unwrap();
         let s = detector_settings(&cfg).unwrap();
-        train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap()
+        train_detector(&cfg.rig, &s, &|_| {}).unwrap()
     })
 }
 
-fn record(faults: &str, noise: f64, seed: u64, view: View) -> ambfdi::diagnosis::Detection {
+fn record(faults: &str, noise: f64, seed: u64, view: View) -> Diagnosis {
     let d = detector();
     let f = if faults.is_empty() {
         vec![]
@@ -33,9 +34,9 @@ fn record(faults: &str, noise: f64, seed: u64, view: View) -> ambfdi::diagnosis:
     };
     let mut r = apply(&rig(), &f).unwrap();
     r.excitation.noise = r.excitation.noise.at_level(noise);
-    let v = simulate_windows(
+    let v = simulate_evidence(
+        d,
         &r,
-        &d.correlations(),
         &RecordSettings {
             seed,
             view,
@@ -43,7 +44,7 @@ fn record(faults: &str, noise: f64, seed: u64, view: View) -> ambfdi::diagnosis:
         },
     )
     .unwrap();
-    detect(d, &v, view, 4.0).unwrap()
+    diagnose(d, &v).unwrap()
 }
 
 #[test]
@@ -71,8 +72,8 @@ fn training_is_deterministic_for_a_seed() {
     s.calibration.random_unbalance_records = 0;
     s.calibration.windows = 2;
     s.calibration.window_s = 0.5;
-    let a = train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap();
-    let b = train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap();
+    let a = train_detector(&cfg.rig, &s, &|_| {}).unwrap();
+    let b = train_detector(&cfg.rig, &s, &|_| {}).unwrap();
     for (x, y) in a.networks.iter().zip(b.networks.iter()) {
         let px: Vec<u64> = x.model.mlp.params().iter().map(|v| v.to_bits()).collect();
         let py: Vec<u64> = y.model.mlp.params().iter().map(|v| v.to_bits()).collect();
@@ -81,7 +82,7 @@ fn training_is_deterministic_for_a_seed() {
     assert_eq!(a.calibration.thresholds, b.calibration.thresholds);
     s.training.seed = 99;
     s.training.network.lm.seed = 99;
-    let c = train_detector(&cfg.rig, &cfg.text, &s, &|_| {}).unwrap();
+    let c = train_detector(&cfg.rig, &s, &|_| {}).unwrap();
     assert_ne!(
         a.networks[0].model.mlp.params(),
         c.networks[0].model.mlp.params()
@@ -126,12 +127,7 @@ fn detector_file_round_trips_and_refuses_damage() {
 fn healthy_records_raise_no_alarm() {
     for (noise, seed) in [(10.0, 11), (20.0, 12), (30.0, 13), (30.0, 14), (20.0, 15)] {
         let det = record("", noise, seed, View::True);
-        assert_eq!(
-            det.diagnosis.status,
-            Status::Healthy,
-            "{noise} % seed {seed}: {}",
-            det.diagnosis.text
-        );
+        assert_eq!(det.status, Status::Healthy, "{noise} % seed {seed}: {det}");
     }
 }
 
@@ -144,39 +140,30 @@ fn sensor_gain_faults_are_found_where_they_are() {
         ("sensor-gain:z1=13000,z4=13000", vec!["z1", "z4"]),
     ] {
         let det = record(case, 30.0, 21, View::True);
+        let p = det.passive.as_ref().unwrap();
         for (axis, net) in [("z1", "A1c"), ("z4", "A4c")] {
-            let over = det.msd[net] > det.thresholds[net];
+            let over = p.msd[net] > p.thresholds[net];
             assert_eq!(
                 over,
                 axes.contains(&axis),
                 "{case}: {net} {} vs {}",
-                det.msd[net],
-                det.thresholds[net]
+                p.msd[net],
+                p.thresholds[net]
             );
         }
-        assert_eq!(
-            det.diagnosis.status,
-            Status::Fault,
-            "{case}: {}",
-            det.diagnosis.text
-        );
-        let mut got: Vec<&str> = det
-            .diagnosis
-            .faults
-            .iter()
-            .map(|f| f.axis.as_str())
-            .collect();
+        assert_eq!(det.status, Status::Fault, "{case}: {det}");
+        let mut got: Vec<String> = det.faults.iter().map(|f| f.location.to_string()).collect();
         got.sort();
         assert_eq!(got, axes, "{case}");
         let faults = parse_fault(case).unwrap();
-        for f in &det.diagnosis.faults {
+        for f in &det.faults {
             assert_eq!(f.kind, FaultKind::SensorGain);
             let truth = faults
                 .iter()
-                .find(|x| x.location.to_string() == f.axis)
+                .find(|x| x.location == f.location)
                 .unwrap()
                 .value;
-            let est = f.estimate.unwrap();
+            let est = f.estimate.unwrap().value;
             assert!(
                 (est - truth).abs() < 0.01 * truth,
                 "{case}: ks estimated {est}, true {truth}"
@@ -196,33 +183,27 @@ fn unbalance_change_is_not_a_sensor_or_bearing_fault() {
     ] {
         let det = record(case, 30.0, 31, View::True);
         assert!(
-            det.diagnosis.faults.iter().all(|f| !f.kind.is_electrical()),
-            "{case}: {}",
-            det.diagnosis.text
+            det.candidates().iter().all(|f| !f.kind.is_electrical()),
+            "{case}: {det}"
         );
-        assert_ne!(
-            det.diagnosis.status,
-            Status::Fault,
-            "{case}: {}",
-            det.diagnosis.text
-        );
+        assert_ne!(det.status, Status::Fault, "{case}: {det}");
     }
 }
 
 #[test]
 fn bias_current_faults_are_reported_as_invisible() {
     let det = record("bias-current:z1=0.25", 30.0, 41, View::True);
-    assert_eq!(det.diagnosis.status, Status::Healthy);
-    assert!(
-        det.diagnosis
-            .invisible_kinds
-            .contains(&FaultKind::BiasCurrent)
-    );
-    assert!(
-        det.diagnosis.text.contains("cannot see"),
-        "{}",
-        det.diagnosis.text
-    );
+    assert_eq!(det.status, Status::Healthy);
+    let blind = det
+        .blind_spots
+        .iter()
+        .find(|b| b.kind == FaultKind::BiasCurrent)
+        .expect("bias current is a blind spot");
+    assert_eq!(blind.remedy, ambfdi::diagnosis::Remedy::InjectTestSignals);
+    assert!(det.to_string().contains("cannot see"), "{det}");
+    // In the sensor view the passive networks see nothing: inconclusive, never healthy.
+    let det = record("sensor-gain:z4=16000", 30.0, 42, View::Sensor);
+    assert_eq!(det.status, Status::Inconclusive, "{det}");
     // And the sensor view: the signature table computed from the model says what is blind there.
     let table = detector().signature(View::Sensor).unwrap();
     assert!(table.invisible_kinds().contains(&FaultKind::SensorGain));

@@ -63,9 +63,9 @@ pub struct ReportArgs {
     #[arg(long, value_name = "F.csv")]
     pub data: Option<std::path::PathBuf>,
     /// Measurement view of the record's bearing displacements (and of the simulated ones):
-    /// `true` or `sensor`.
-    #[arg(long, default_value = "true")]
-    pub view: String,
+    /// `true` or `sensor`; default: the record's sidecar's, else `true`.
+    #[arg(long)]
+    pub view: Option<String>,
     /// Window length (s) for the record; the calibration window when absent.
     #[arg(long, allow_negative_numbers = true, value_name = "S")]
     pub window: Option<f64>,
@@ -120,12 +120,16 @@ pub struct DetectArgs {
     /// The record (CSV in the `simulate` format).
     #[arg(long, value_name = "F.csv")]
     pub data: std::path::PathBuf,
-    /// Measurement view of the record's bearing displacements: `true` or `sensor`.
-    #[arg(long, default_value = "true")]
-    pub view: String,
+    /// Measurement view of the record's bearing displacements: `true` or `sensor`; default: the
+    /// record's sidecar's, else `true`.
+    #[arg(long)]
+    pub view: Option<String>,
     /// Window length (s); the calibration window when absent.
     #[arg(long, allow_negative_numbers = true, value_name = "S")]
     pub window: Option<f64>,
+    /// Running speed of the record (rpm); default: the record's sidecar's, else the detector rig's.
+    #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
+    pub speed: Option<f64>,
     /// Check the detector against this rig file.
     #[arg(long, value_name = "FILE")]
     pub config: Option<std::path::PathBuf>,

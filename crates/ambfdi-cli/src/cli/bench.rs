@@ -253,7 +253,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         "aim < 1 s on 2 cores",
     );
     let t = best(1, || {
-        train_detector(&rig, &cfg.text, &ds, &|_| {})?;
+        train_detector(&rig, &ds, &|_| {})?;
         Ok(())
     })?;
     row(
@@ -262,13 +262,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         "",
     );
     let t = best(1, || {
-        ambfdi::study::run_study(
-            &rig,
-            &cfg.text,
-            &ds,
-            &ambfdi::study::StudySettings::default(),
-            &|_| {},
-        )?;
+        ambfdi::study::run_study(&rig, &ds, &ambfdi::study::StudySettings::default(), &|_| {})?;
         Ok(())
     })?;
     row(

@@ -7,16 +7,14 @@ use serde_json::json;
 
 use super::args::{DetectArgs, EquationsArgs, TrainArgs};
 use super::model::load;
-use super::output::json_text;
+use super::output::{diagnosis_json, json_text};
 use super::progress::bar;
 use super::signals::view_arg;
 use ambfdi::bearing::AxisId;
-use ambfdi::correlation::WindowedCorrelation;
-use ambfdi::diagnosis::{
-    Detection, Detector, Stage, WindowValues, channel_labels, channel_pairs, detect, train_detector,
-};
-use ambfdi::record::{read_csv, write_atomic};
+use ambfdi::diagnosis::{Detector, Stage, diagnose, train_detector};
+use ambfdi::record::{ReadOptions, Record, write_atomic};
 use ambfdi::residual::{AxisEquations, MeasurementSet, Status, paper_networks, quantity_label};
+use ambfdi::simulation::View;
 
 pub fn train_cmd(a: TrainArgs) -> Result<()> {
     let cfg = load(&a.config)?;
@@ -41,17 +39,18 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
     }
     let total = (s.training.samples + s.training.validation_samples) as u64 + 3;
     let pb = bar(total, "train");
-    let d = train_detector(&cfg.rig, &cfg.text, &s, &|stage| {
+    let t0 = std::time::Instant::now();
+    let d = train_detector(&cfg.rig, &s, &|stage| {
         let _ = stage == Stage::Samples;
         pb.inc(1);
     })?;
     pb.finish_and_clear();
+    let seconds = t0.elapsed().as_secs_f64();
     write_atomic(&a.out, d.to_json().as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;
     if a.json {
         let v = json!({
             "detector": a.out.display().to_string(),
-            "seconds": d.training_seconds,
             "networks": d.networks.iter().map(|n| json!({
                 "name": n.spec.name,
                 "inputs": n.spec.inputs.iter().map(|c| c.to_string()).collect::<Vec<_>>(),
@@ -59,36 +58,35 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
                 "mse": n.report.mse,
                 "iterations": n.report.iterations,
                 "termination": n.report.termination,
-                "seconds": n.report.seconds,
                 "validation_msd_percent": n.report.validation_msd_percent,
                 "linear_validation_msd_percent": n.report.linear_validation_msd_percent,
                 "threshold_percent": d.calibration.thresholds.get(&n.spec.name),
             })).collect::<Vec<_>>(),
         });
         print!("{}", json_text(&v));
+        eprintln!("trained in {seconds:.2} s");
         return Ok(());
     }
     println!(
-        "trained {} networks on {} analytic samples of the healthy {} (seed {}) in {:.2} s; wrote {}",
+        "trained {} networks on {} analytic samples of the healthy {} (seed {}); wrote {}",
         d.networks.len(),
         d.training.samples,
         d.rig_name,
         d.training.seed,
-        d.training_seconds,
         a.out.display()
     );
+    eprintln!("trained in {seconds:.2} s");
     println!(
-        "{:<6} {:>10} {:>5} {:<15} {:>8} {:>10} {:>10} {:>9}  inputs -> output",
-        "net", "norm. MSE", "iter", "termination", "time s", "held-out%", "linear%", "thresh%"
+        "{:<6} {:>10} {:>5} {:<15} {:>10} {:>10} {:>9}  inputs -> output",
+        "net", "norm. MSE", "iter", "termination", "held-out%", "linear%", "thresh%"
     );
     for n in &d.networks {
         println!(
-            "{:<6} {:>10.3e} {:>5} {:<15} {:>8.3} {:>10.4} {:>10.2e} {:>9.3}  {} -> {}",
+            "{:<6} {:>10.3e} {:>5} {:<15} {:>10.4} {:>10.2e} {:>9.3}  {} -> {}",
             n.spec.name,
             n.report.mse,
             n.report.iterations,
             format!("{:?}", n.report.termination),
-            n.report.seconds,
             n.report.validation_msd_percent,
             n.report.linear_validation_msd_percent,
             d.calibration
@@ -233,113 +231,42 @@ pub fn load_detector(path: &Path) -> Result<Detector> {
     Detector::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// A record read for a detector: its windows, and its line spectra when the detector has an
-/// active part and the record carries the injected signals.
-pub struct Record {
-    /// Windowed correlations.
-    pub values: WindowValues,
-    /// Samples after the last whole window.
-    pub leftover: u64,
-    /// Line spectra for active diagnosis.
-    pub spectra: Option<ambfdi::correlation::LineSpectra>,
-    /// Why there are no spectra (the detector is passive, or the record lacks channels).
-    pub active_note: Option<String>,
+/// `--view`, when given.
+pub fn view_option(v: &Option<String>) -> Result<Option<View>> {
+    v.as_deref().map(view_arg).transpose()
 }
 
-/// Read a CSV record for a detector.
-pub fn read_record(d: &Detector, data: &Path, window_s: f64) -> Result<Record> {
-    let corrs = d.correlations();
-    let mut labels = channel_labels(&corrs);
-    let rate = d.calibration.rate_hz;
-    let window = (window_s * rate).round() as u64;
-    if window < 2 {
-        bail!("--window {window_s} s is shorter than two samples at {rate} Hz");
-    }
-    let header = ambfdi::record::read_csv_header(data)?;
-    let active_note = None;
-    let active = match &d.active {
-        None => None,
-        Some(ad) => {
-            let missing: Vec<String> = ad
-                .required_channels()
-                .into_iter()
-                .filter(|c| !header.contains(c))
-                .collect();
-            if missing.is_empty() {
-                for c in ad.channels() {
-                    if header.contains(&c) && !labels.contains(&c) {
-                        labels.push(c);
-                    }
-                }
-                Some(ad)
-            } else {
-                bail!(
-                    "{}: the detector was trained with test signals on {} (its networks expect them), but the record lacks {}; record with the test signals on (ambfdi simulate --inject ...) or train a detector without them",
-                    data.display(),
-                    ad.design
-                        .signals
-                        .iter()
-                        .map(|s| s.axis.label())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    missing.join(", ")
-                );
-            }
+/// `--window`, checked.
+pub fn window_option(w: Option<f64>) -> Result<Option<f64>> {
+    match w {
+        Some(w) if !(w.is_finite() && w > 0.0) => {
+            bail!("--window {w}: the window must be a positive duration (s)")
         }
-    };
-    let pairs = channel_pairs(&labels, &corrs)?;
-    let mut acc = WindowedCorrelation::new(labels.clone(), pairs, window)?;
-    let rig = ambfdi::config::parse(&d.rig_toml, "detector rig")?.rig;
-    let mut spec_sink = active.map(|ad| ad.sink(labels.clone(), rig.speed));
-    let info = match spec_sink.as_mut() {
-        Some(s) => {
-            let mut fan = ambfdi::simulation::FanOut(vec![&mut acc, s]);
-            read_csv(data, Some(&labels), &mut fan)?
-        }
-        None => read_csv(data, Some(&labels), &mut acc)?,
-    };
-    if ((info.rate_hz - rate) / rate).abs() > 1e-6 {
-        bail!(
-            "{}: sample rate {} Hz does not match the detector's {} Hz (it was calibrated at that rate)",
-            data.display(),
-            info.rate_hz,
-            rate
-        );
+        w => Ok(w),
     }
-    acc.finish();
-    if acc.windows.is_empty() {
-        bail!(
-            "{}: {} samples ({:.3} s) are too little data for one window of {} s",
-            data.display(),
-            info.samples,
-            info.samples as f64 / info.rate_hz,
-            window_s
-        );
-    }
-    Ok(Record {
-        values: WindowValues {
-            correlations: corrs,
-            rows: acc.windows.iter().map(|w| w.values.clone()).collect(),
-        },
-        leftover: acc.leftover,
-        spectra: spec_sink.map(|s| s.finish()),
-        active_note,
-    })
 }
 
-/// Windowed correlations of a CSV record for a detector.
-pub fn windows_from_csv(
-    d: &Detector,
-    data: &Path,
-    window_s: f64,
-) -> Result<(WindowValues, u64, f64)> {
-    let r = read_record(d, data, window_s)?;
-    Ok((r.values, r.leftover, d.calibration.rate_hz))
+/// `--speed`, checked.
+pub fn speed_option(s: Option<f64>) -> Result<Option<f64>> {
+    match s {
+        Some(s) if !(s.is_finite() && s > 0.0) => {
+            bail!("--speed {s}: the speed must be a positive number of rpm")
+        }
+        s => Ok(s),
+    }
+}
+
+/// Read a record for a detector, printing how it was read to stderr.
+pub fn read_record(d: &Detector, data: &Path, options: &ReadOptions) -> Result<Record> {
+    let record = Record::read(data, d, options)?;
+    for n in &record.notes {
+        eprintln!("note: {n}");
+    }
+    Ok(record)
 }
 
 pub fn detect_cmd(a: DetectArgs) -> Result<()> {
     let d = load_detector(&a.detector)?;
-    let view = view_arg(&a.view)?;
     if let Some(c) = &a.config {
         let cfg = ambfdi::config::load(Some(c))?;
         if cfg.rig.hash() != d.rig_hash {
@@ -353,75 +280,47 @@ pub fn detect_cmd(a: DetectArgs) -> Result<()> {
             );
         }
     }
-    let meta = ambfdi::record::metadata_path(&a.data);
-    let meta_view = std::fs::read_to_string(&meta)
-        .ok()
-        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
-        .and_then(|m| m.get("view").and_then(|v| v.as_str()).map(String::from));
-    if let Some(v) = meta_view.filter(|v| v != view.name()) {
-        eprintln!(
-            "note: {} says the record is in the {v} view; diagnosing it in the {} view as asked",
-            meta.display(),
-            view.name()
-        );
-    }
-    let window_s = match a.window {
-        None => d.calibration.window_s,
-        Some(w) if w.is_finite() && w > 0.0 => w,
-        Some(w) => bail!("--window {w}: the window must be a positive duration (s)"),
+    let options = ReadOptions {
+        view: view_option(&a.view)?,
+        window_s: window_option(a.window)?,
+        speed_rpm: speed_option(a.speed)?,
     };
-    let record = read_record(&d, &a.data, window_s)?;
-    let leftover = record.leftover;
-    let mut det: Detection = detect(&d, &record.values, view, window_s)?;
-    let mut active_json = serde_json::Value::Null;
-    if let (Some(ad), Some(spec)) = (&d.active, &record.spectra) {
-        let act = ambfdi::diagnosis::active::diagnose_active(ad, spec, view)?;
-        let injected: Vec<ambfdi::bearing::AxisId> =
-            ad.design.signals.iter().map(|s| s.axis).collect();
-        det.diagnosis = ambfdi::diagnosis::active::combine(&det.diagnosis, &act, &injected);
-        active_json = serde_json::to_value(&act)?;
-    }
-    if let Some(n) = &record.active_note {
-        eprintln!("note: {n}");
-    }
+    let record = read_record(&d, &a.data, &options)?;
+    let diagnosis = diagnose(&d, &record)?;
     if a.json {
-        let v = json!({
-            "msd": det.msd,
-            "level": det.level,
-            "thresholds": det.thresholds,
-            "diagnosis": det.diagnosis,
-            "view": view.name(),
-            "windows": det.windows,
-            "window_s": window_s,
-            "leftover_samples": leftover,
-            "active": active_json,
-        });
-        print!("{}", json_text(&v));
+        print!("{}", json_text(&diagnosis_json(&diagnosis)));
         return Ok(());
     }
+    let r = &diagnosis.record;
     println!(
-        "{}: {} windows of {} s ({} samples left over), {} view",
+        "{}: {} windows of {} s ({} samples left over), {} view, {:.0} rpm",
         a.data.display(),
-        det.windows,
-        window_s,
-        leftover,
-        view.name()
+        r.windows,
+        r.window_s,
+        r.leftover_samples,
+        r.view.name(),
+        r.speed_rpm
     );
-    println!(
-        "{:<6} {:>10} {:>11} {:>10}",
-        "net", "MSD %", "threshold %", "level %"
-    );
-    for (n, m) in &det.msd {
-        let over = if *m > det.thresholds[n] {
-            "  EXCEEDED"
-        } else {
-            ""
-        };
+    if let Some(p) = &diagnosis.passive {
         println!(
-            "{:<6} {:>10.4} {:>11.3} {:>10.3}{over}",
-            n, m, det.thresholds[n], det.level[n]
+            "{:<6} {:>10} {:>11} {:>10}",
+            "net", "MSD %", "threshold %", "level %"
         );
+        for (n, m) in &p.msd {
+            let over = if *m > p.thresholds[n] {
+                "  EXCEEDED"
+            } else {
+                ""
+            };
+            println!(
+                "{:<6} {:>10.4} {:>11.3} {:>10.3}{over}",
+                n, m, p.thresholds[n], p.level[n]
+            );
+        }
     }
-    println!("\n{}", det.diagnosis.text);
+    if let Some(act) = &diagnosis.active {
+        println!("{act}");
+    }
+    println!("\n{diagnosis}");
     Ok(())
 }

@@ -4,10 +4,11 @@ use anyhow::{Context, Result, bail};
 use serde_json::json;
 
 use super::args::{CampbellArgs, ConfigArg, ModelArgs, RigArgs};
-use super::output::{json_text, rows, write_atomic};
+use super::output::{json_text, rows};
 use ambfdi::analysis::{self, ModalSettings, Whirl};
 use ambfdi::bearing::Bearing;
 use ambfdi::config::{self, RigConfig};
+use ambfdi::record::write_atomic;
 use ambfdi::rig::rpm_to_rad_s;
 
 /// Load the rig file named by `--config` (or the default).

@@ -7,17 +7,17 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use super::args::ReportArgs;
-use super::detector::{load_detector, windows_from_csv};
+use super::detector::{load_detector, read_record, view_option, window_option};
 use super::model::load;
 use super::progress::bar;
-use super::signals::view_arg;
 use crate::report::{
     RecordSection, ReportInput, ReportSettings, bearing_channels, build_report, trace_from_sink,
     write_report,
 };
 use ambfdi::config::{self, RigConfig};
-use ambfdi::diagnosis::{Detector, detect, train_detector};
-use ambfdi::record::{read_csv, read_csv_header};
+use ambfdi::diagnosis::{Detector, diagnose, train_detector};
+use ambfdi::record::{ReadOptions, read_csv};
+use ambfdi::rig::Rig;
 use ambfdi::simulation::{SampleSink, SimulationError, VecSink};
 use ambfdi::study::StudyResult;
 
@@ -46,29 +46,26 @@ impl SampleSink for FirstSamples {
 /// Diagnose a record and keep its first samples at the bearings.
 fn record_section(
     d: &Detector,
-    cfg: &RigConfig,
+    rig: &Rig,
     data: &Path,
-    view: ambfdi::simulation::View,
-    window: Option<f64>,
+    options: &ReadOptions,
     seconds: f64,
 ) -> Result<RecordSection> {
-    let window_s = match window {
-        None => d.calibration.window_s,
-        Some(w) if w.is_finite() && w > 0.0 => w,
-        Some(w) => bail!("--window {w}: the window must be a positive duration (s)"),
-    };
-    let (values, leftover, rate) = windows_from_csv(d, data, window_s)?;
-    let detection = detect(d, &values, view, window_s)?;
+    let record = read_record(d, data, options)?;
+    let diagnosis = diagnose(d, &record)?;
+    let rate = diagnosis.record.rate_hz;
     let name = data
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_else(|| data.display().to_string());
-    let header = read_csv_header(data)?;
-    let labels: Vec<String> = bearing_channels(&cfg.rig)
+    let labels: Vec<String> = bearing_channels(rig)
         .into_iter()
         .flat_map(|(y, z)| [y, z])
         .collect();
-    let missing: Vec<&String> = labels.iter().filter(|l| !header.contains(l)).collect();
+    let missing: Vec<&String> = labels
+        .iter()
+        .filter(|l| !record.labels.contains(l))
+        .collect();
     let (trace, note) = if labels.is_empty() {
         (
             None,
@@ -103,8 +100,7 @@ fn record_section(
     };
     Ok(RecordSection {
         name,
-        detection,
-        leftover_samples: leftover,
+        diagnosis,
         trace,
         note,
     })
@@ -147,14 +143,14 @@ pub fn study_report(cfg: &RigConfig, result: &StudyResult, out: &Path) -> Result
 }
 
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
-    let view = view_arg(&a.view)?;
+    let view = view_option(&a.view)?;
     if a.window.is_some() && a.data.is_none() {
         bail!("--window applies to the record of --data, and there is none");
     }
     if let Some(p) = a.data.as_ref().filter(|p| !p.is_file()) {
         bail!("--data {}: no such file", p.display());
     }
-    let (cfg, detector) = match &a.detector {
+    let (rig, rig_source, detector) = match &a.detector {
         Some(p) => {
             let d = load_detector(p)?;
             let cfg = match &a.config.config {
@@ -170,12 +166,11 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
                             cfg.rig.hash()
                         );
                     }
-                    cfg
+                    (cfg.rig, cfg.source_name)
                 }
-                None => config::parse(&d.rig_toml, &format!("the rig stored in {}", p.display()))
-                    .with_context(|| format!("{}: the stored rig file", p.display()))?,
+                None => (d.rig.clone(), format!("the rig stored in {}", p.display())),
             };
-            (cfg, d)
+            (cfg.0, cfg.1, d)
         }
         None => {
             let cfg = load(&a.config)?;
@@ -185,30 +180,34 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
             s.calibration.seed = a.seed;
             let total = (s.training.samples + s.training.validation_samples) as u64 + 3;
             let pb = bar(total, "train");
-            let d = train_detector(&cfg.rig, &cfg.text, &s, &|_| pb.inc(1))?;
+            let d = train_detector(&cfg.rig, &s, &|_| pb.inc(1))?;
             pb.finish_and_clear();
-            (cfg, d)
+            (cfg.rig, cfg.source_name, d)
         }
     };
     let settings = ReportSettings {
         seed: a.seed,
-        view,
+        view: view.unwrap_or_default(),
         ..ReportSettings::default()
+    };
+    let options = ReadOptions {
+        view,
+        window_s: window_option(a.window)?,
+        speed_rpm: None,
     };
     let record = match &a.data {
         Some(p) => Some(record_section(
             &detector,
-            &cfg,
+            &rig,
             p,
-            view,
-            a.window,
+            &options,
             settings.signal_seconds,
         )?),
         None => None,
     };
     let input = ReportInput {
-        rig: &cfg.rig,
-        rig_source: cfg.source_name.clone(),
+        rig: &rig,
+        rig_source,
         detector: &detector,
         study: None,
         record,

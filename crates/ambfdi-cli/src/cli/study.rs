@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use serde_json::json;
 
 use super::args::ReproduceArgs;
-use super::output::json_text;
+use super::output::{diagnosis_json, json_text};
 use super::progress::bar;
 use crate::report::{study_markdown, study_table_text};
 use ambfdi::config;
@@ -20,7 +20,7 @@ fn row_json(r: &CaseResult) -> serde_json::Value {
         "level": r.level,
         "msd_all": r.msd_all,
         "seed": r.seed,
-        "diagnosis": r.diagnosis,
+        "diagnosis": diagnosis_json(&r.diagnosis),
     });
     if r.table == "table3" {
         v.as_object_mut().map(|o| o.remove("case"));
@@ -47,8 +47,10 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
         ..StudySettings::default()
     };
     let pb = bar(21, "reproduce");
-    let result = run_study(&cfg.rig, &cfg.text, &ds, &settings, &|_| pb.inc(1))?;
+    let t0 = std::time::Instant::now();
+    let result = run_study(&cfg.rig, &ds, &settings, &|_| pb.inc(1))?;
     pb.finish_and_clear();
+    let seconds = t0.elapsed().as_secs_f64();
     let v = json!({
         "tool": "ambfdi",
         "version": result.version,
@@ -56,8 +58,6 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
         "windows": result.settings.windows,
         "window_s": result.settings.window_s,
         "view": result.settings.view.name(),
-        "training_seconds": result.training_seconds,
-        "seconds": result.seconds,
         "thresholds": result.detector.calibration.thresholds,
         "tables": {
             "table3": result.table3.iter().map(row_json).collect::<Vec<_>>(),
@@ -74,7 +74,7 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
                 "table": r.table,
                 "case": r.case,
                 "passive_status": r.passive_status,
-                "diagnosis": r.diagnosis,
+                "diagnosis": diagnosis_json(&r.diagnosis),
                 "estimate_error_percent": r.estimate_error_percent,
             })).collect::<Vec<_>>(),
         })),
@@ -95,6 +95,7 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
     }
     if a.json {
         print!("{}", json_text(&v));
+        eprintln!("whole study {seconds:.2} s");
         return Ok(());
     }
     println!(
@@ -110,14 +111,9 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
     for line in &result.account {
         println!("  - {line}");
     }
-    println!(
-        "\ntraining {:.2} s, whole study {:.2} s{}",
-        result.training_seconds,
-        result.seconds,
-        a.out
-            .as_ref()
-            .map(|d| format!("; wrote {}/reproduce.md and reproduce.json", d.display()))
-            .unwrap_or_default()
-    );
+    if let Some(d) = &a.out {
+        println!("\nwrote {}/reproduce.md and reproduce.json", d.display());
+    }
+    eprintln!("whole study {seconds:.2} s");
     Ok(())
 }

@@ -2,30 +2,50 @@
 
 use std::fmt::Write;
 
+use ambfdi::diagnosis::{DiagnosedFault, Diagnosis, Status};
 use ambfdi::study::{CaseResult, StudyResult, paper};
+
+/// A fault in a few words: `sensor-gain z1 (16000 V/m)`.
+fn fault_words(f: &DiagnosedFault) -> String {
+    match f.estimate {
+        Some(e) => {
+            let d = e.unit.decimals();
+            format!(
+                "{} {} ({:.d$} {})",
+                f.kind.name(),
+                f.location,
+                e.value,
+                e.unit
+            )
+        }
+        None => format!("{} {}", f.kind.name(), f.location),
+    }
+}
 
 /// A row's diagnosis in a few words.
 pub(crate) fn status(r: &CaseResult) -> String {
     let d = &r.diagnosis;
     match d.status {
-        ambfdi::diagnosis::Status::Healthy => "healthy".into(),
-        ambfdi::diagnosis::Status::Fault => d
+        Status::Fault => d
             .faults
             .iter()
-            .map(|f| match (f.estimate, f.unit.as_deref()) {
-                (Some(e), Some(u)) => format!("{} {} ({e:.0} {u})", f.kind.name(), f.axis),
-                _ => format!("{} {}", f.kind.name(), f.axis),
-            })
+            .map(fault_words)
             .collect::<Vec<_>>()
             .join(" + "),
-        ambfdi::diagnosis::Status::Ambiguous => format!(
+        Status::Ambiguous => format!(
             "ambiguous: {}",
-            d.candidates
+            d.hypotheses
                 .iter()
-                .map(|c| c.join("+"))
+                .map(|h| h
+                    .faults
+                    .iter()
+                    .map(|f| f.key())
+                    .collect::<Vec<_>>()
+                    .join("+"))
                 .collect::<Vec<_>>()
                 .join(" | ")
         ),
+        other => other.name().to_string(),
     }
 }
 
@@ -93,8 +113,8 @@ pub fn study_table_text(s: &StudyResult) -> String {
                 o,
                 "  {:<32} {:<10} {:<10}  {}",
                 r.case,
-                format!("{:?}", r.passive_status).to_lowercase(),
-                format!("{:?}", r.diagnosis.status).to_lowercase(),
+                r.passive_status.name(),
+                r.diagnosis.status.name(),
                 active_faults(&r.diagnosis)
             );
         }
@@ -103,36 +123,27 @@ pub fn study_table_text(s: &StudyResult) -> String {
     o
 }
 
-/// The faults of an active diagnosis with estimates and intervals, or `healthy`.
-pub fn active_faults(d: &ambfdi::diagnosis::active::ActiveDiagnosis) -> String {
-    if d.faults.is_empty() {
+/// The faults of a diagnosis with estimates and intervals (every hypothesis's), or `healthy`.
+pub fn active_faults(d: &Diagnosis) -> String {
+    let c = d.candidates();
+    if c.is_empty() {
         return "healthy".into();
     }
-    d.faults
-        .iter()
-        .map(|f| {
-            let (e, i) = (
-                f.estimate.unwrap_or(f64::NAN),
-                f.interval.unwrap_or([f64::NAN; 2]),
-            );
-            let u = f.unit.clone().unwrap_or_default();
-            if f.kind == ambfdi::fault::FaultKind::SensorGain {
+    c.iter()
+        .map(|f| match f.estimate {
+            Some(e) => {
+                let d = e.unit.decimals();
                 format!(
-                    "{} {}: {e:.0} {u} [{:.0}, {:.0}]",
+                    "{} {}: {:.d$} {} [{:.d$}, {:.d$}]",
                     f.kind.name(),
-                    f.axis,
-                    i[0],
-                    i[1]
-                )
-            } else {
-                format!(
-                    "{} {}: {e:.4} {u} [{:.4}, {:.4}]",
-                    f.kind.name(),
-                    f.axis,
-                    i[0],
-                    i[1]
+                    f.location,
+                    e.value,
+                    e.unit,
+                    e.interval[0],
+                    e.interval[1]
                 )
             }
+            None => format!("{} {}", f.kind.name(), f.location),
         })
         .collect::<Vec<_>>()
         .join("; ")
@@ -144,14 +155,12 @@ pub fn study_markdown(s: &StudyResult) -> String {
     let _ = writeln!(o, "# ambfdi reproduce: Silva & Pederiva, Tables 3-5\n");
     let _ = writeln!(
         o,
-        "ambfdi {}, seed {}, {} windows of {} s per case, {} view; training {:.2} s, study {:.2} s.\n",
+        "ambfdi {}, seed {}, {} windows of {} s per case, {} view.\n",
         s.version,
         s.settings.seed,
         s.settings.windows,
         s.settings.window_s,
-        s.settings.view.name(),
-        s.training_seconds,
-        s.seconds
+        s.settings.view.name()
     );
     for (table, rows) in [
         ("table3", &s.table3),
@@ -217,7 +226,7 @@ pub fn study_markdown(s: &StudyResult) -> String {
     }
     let _ = writeln!(o, "\n## Diagnoses\n");
     for r in s.rows() {
-        let _ = writeln!(o, "- **{}**: {}", row_label(r), r.diagnosis.text);
+        let _ = writeln!(o, "- **{}**: {}", row_label(r), r.diagnosis);
     }
     o
 }

@@ -21,7 +21,7 @@ pub use markdown::{study_markdown, study_table_text};
 use crate::plot::{Figure, PlotError, Trace};
 use ambfdi::analysis::AnalysisError;
 use ambfdi::closed_loop::ClosedLoopError;
-use ambfdi::diagnosis::{Detection, Detector};
+use ambfdi::diagnosis::{Detector, Diagnosis};
 use ambfdi::fault::{Fault, FaultError};
 use ambfdi::record::{IoError, write_atomic};
 use ambfdi::rig::Rig;
@@ -165,10 +165,8 @@ impl ReportSettings {
 pub struct RecordSection {
     /// The record's name (its file name).
     pub name: String,
-    /// The detector's verdict on it.
-    pub detection: Detection,
-    /// Samples after the last whole window.
-    pub leftover_samples: u64,
+    /// The detector's diagnosis of it.
+    pub diagnosis: Diagnosis,
     /// Its first samples at the bearings, when it has the bearing channels.
     pub trace: Option<Trace>,
     /// A remark for the page (e.g. why the signals are not shown).
@@ -203,6 +201,24 @@ pub struct Report {
     pub figures: Vec<Figure>,
     /// The model data behind the figures.
     pub model: ModelData,
+    /// The record's diagnosis as JSON (the same document as `detect --json`), when there is one.
+    pub diagnosis_json: Option<String>,
+}
+
+/// A diagnosis as JSON: its typed fields, and its prose (from `Display`) as `text`.
+pub fn diagnosis_json(d: &Diagnosis) -> serde_json::Value {
+    let mut v = serde_json::to_value(d).unwrap_or(serde_json::Value::Null);
+    if let Some(o) = v.as_object_mut() {
+        o.insert("text".into(), serde_json::Value::String(d.to_string()));
+    }
+    v
+}
+
+/// Pretty JSON text with a trailing newline.
+pub fn json_text(v: &serde_json::Value) -> String {
+    let mut s = serde_json::to_string_pretty(v).unwrap_or_else(|_| "null".into());
+    s.push('\n');
+    s
 }
 
 /// Build a report: compute the model's data, draw every figure and write the page, in memory.
@@ -224,11 +240,15 @@ pub fn build_report(input: &ReportInput, progress: &dyn Fn(&str)) -> Result<Repo
     if let Some(s) = input.study {
         figures.extend(study_figures(s)?);
     }
-    if let Some(r) = &input.record {
+    if let Some((r, p)) = input
+        .record
+        .as_ref()
+        .and_then(|r| r.diagnosis.passive.as_ref().map(|p| (r, p)))
+    {
         figures.extend(record_figures(
             &r.name,
-            &r.detection.msd,
-            &r.detection.thresholds,
+            &p.msd,
+            &p.thresholds,
             input.detector,
         )?);
     }
@@ -238,6 +258,10 @@ pub fn build_report(input: &ReportInput, progress: &dyn Fn(&str)) -> Result<Repo
         html,
         figures,
         model,
+        diagnosis_json: input
+            .record
+            .as_ref()
+            .map(|r| json_text(&diagnosis_json(&r.diagnosis))),
     })
 }
 
@@ -266,6 +290,11 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, ReportE
             write_atomic(&p, bytes)?;
             written.push(p);
         }
+    }
+    if let Some(j) = &report.diagnosis_json {
+        let p = dir.join("diagnosis.json");
+        write_atomic(&p, j.as_bytes())?;
+        written.push(p);
     }
     write_atomic(&index, report.html.as_bytes())?;
     written.push(index);

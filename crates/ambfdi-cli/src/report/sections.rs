@@ -349,7 +349,7 @@ pub(super) fn detector_section(pg: &mut Page, d: &Detector, figs: &[Figure]) {
     pg.h2("detector", "The detector");
     let tr = &d.training;
     pg.p(&format!(
-        "{} networks trained on {} analytic samples of the healthy {} (speed {}, unbalance {}-{} g per disc, noise {}-{} %), seed {}, in {} s (ambfdi {}). Measured signals: {}.",
+        "{} networks trained on {} analytic samples of the healthy {} (speed {}, unbalance {}-{} g per disc, noise {}-{} %), seed {} (ambfdi {}). Measured signals: {}.",
         d.networks.len(),
         tr.samples,
         d.rig_name,
@@ -362,7 +362,6 @@ pub(super) fn detector_section(pg: &mut Page, d: &Detector, figs: &[Figure]) {
         num(tr.noise_percent[0], 3),
         num(tr.noise_percent[1], 3),
         tr.seed,
-        num(d.training_seconds, 3),
         d.tool_version,
         d.measured.join(", ")
     ));
@@ -488,13 +487,11 @@ fn study_rows(
 pub(super) fn study_section(pg: &mut Page, s: &StudyResult, figs: &[Figure]) {
     pg.h2("study", "The study: Silva & Pederiva, Tables 3-5");
     pg.p(&format!(
-        "Each case: {} windows of {} s, simulated with its own seed from the master seed {}, {} view; training {} s, whole study {} s. MSD above the network's threshold is highlighted.",
+        "Each case: {} windows of {} s, simulated with its own seed from the master seed {}, {} view. MSD above the network's threshold is highlighted.",
         s.settings.windows,
         num(s.settings.window_s, 3),
         s.settings.seed,
-        s.settings.view.name(),
-        num(s.training_seconds, 3),
-        num(s.seconds, 3)
+        s.settings.view.name()
     ));
     let th = &s.detector.calibration.thresholds;
     for (table, rows) in [
@@ -539,8 +536,8 @@ pub(super) fn study_section(pg: &mut Page, s: &StudyResult, figs: &[Figure]) {
                         nowrap: true,
                         ..code(r.case.clone())
                     },
-                    t(format!("{:?}", r.passive_status).to_lowercase()),
-                    t(format!("{:?}", r.diagnosis.status).to_lowercase()),
+                    t(r.passive_status.name()),
+                    t(r.diagnosis.status.name()),
                     t(crate::report::markdown::active_faults(&r.diagnosis)),
                 ]
             })
@@ -564,54 +561,93 @@ pub(super) fn study_section(pg: &mut Page, s: &StudyResult, figs: &[Figure]) {
             "<li><code>{}</code> ({}): {}</li>",
             escape(&r.case),
             escape(&row_label(r)),
-            escape(&r.diagnosis.text)
+            escape(&r.diagnosis.to_string())
         );
     }
     pg.raw("</ul>\n");
 }
 
 pub(super) fn record_section(pg: &mut Page, r: &RecordSection, figs: &[Figure]) {
-    let d = &r.detection;
+    let d = &r.diagnosis;
+    let rec = &d.record;
     pg.h2("record", &format!("Diagnosis of the record {}", r.name));
     pg.p(&format!(
-        "{} windows of {} s ({} samples left over), {} view.",
-        d.windows,
-        num(d.window_s, 3),
-        r.leftover_samples,
-        d.view.name()
+        "{} windows of {} s ({} samples left over), {} view, {} rpm.",
+        rec.windows,
+        num(rec.window_s, 3),
+        rec.leftover_samples,
+        rec.view.name(),
+        num(rec.speed_rpm, 5)
     ));
-    let rows: Vec<Vec<Cell>> = d
-        .msd
-        .iter()
-        .map(|(nw, m)| {
-            let th = d.thresholds.get(nw).copied().unwrap_or(f64::NAN);
-            vec![
-                t(nw.clone()),
-                Cell {
-                    hit: *m > th,
-                    ..n(*m, 4)
-                },
-                n(th, 3),
-                n(d.level.get(nw).copied().unwrap_or(f64::NAN), 3),
-                t(if *m > th { "exceeded" } else { "" }),
-            ]
-        })
-        .collect();
-    pg.table(
-        &[
-            "network",
-            "MSD (%)",
-            "threshold (%)",
-            "level variant (%)",
-            "",
-        ],
-        &rows,
-    );
     let _ = writeln!(
         pg.o,
-        "<p><b>Diagnosis:</b> {}</p>",
-        escape(&d.diagnosis.text)
+        "<p><b>Diagnosis ({}):</b> {}</p>",
+        d.status.name(),
+        escape(&d.to_string())
     );
+    if let Some(p) = &d.passive {
+        let rows: Vec<Vec<Cell>> = p
+            .msd
+            .iter()
+            .map(|(nw, m)| {
+                let th = p.thresholds.get(nw).copied().unwrap_or(f64::NAN);
+                vec![
+                    t(nw.clone()),
+                    Cell {
+                        hit: *m > th,
+                        ..n(*m, 4)
+                    },
+                    n(th, 3),
+                    n(p.level.get(nw).copied().unwrap_or(f64::NAN), 3),
+                    t(if *m > th { "exceeded" } else { "" }),
+                ]
+            })
+            .collect();
+        pg.table(
+            &[
+                "network",
+                "MSD (%)",
+                "threshold (%)",
+                "level variant (%)",
+                "",
+            ],
+            &rows,
+        );
+    }
+    if let Some(a) = &d.active {
+        pg.p(&a.to_string());
+        let rows: Vec<Vec<Cell>> = a
+            .axes
+            .iter()
+            .map(|x| {
+                vec![
+                    t(x.axis.label()),
+                    n(x.fit.ks.value, 5),
+                    n(x.fit.bias_current.value, 4),
+                    x.fit.kp.map(|k| n(k.value, 4)).unwrap_or_else(|| t("-")),
+                    t(if x.kinds.is_empty() {
+                        "healthy".to_string()
+                    } else {
+                        x.kinds
+                            .iter()
+                            .map(|k| k.name())
+                            .collect::<Vec<_>>()
+                            .join(" or ")
+                    }),
+                ]
+            })
+            .collect();
+        pg.table(
+            &[
+                "axis",
+                "sensor gain (V/m)",
+                "bias current (A)",
+                "amplifier gain (A/V)",
+                "test-signal finding",
+            ],
+            &rows,
+        );
+    }
     if let Some(note) = &r.note {
         pg.p(note);
     }

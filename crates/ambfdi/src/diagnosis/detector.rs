@@ -8,13 +8,13 @@ use serde::{Deserialize, Serialize};
 
 use super::signature::SignatureTable;
 use crate::residual::{CorrRef, TrainedNetwork, TrainingSettings};
-use crate::rig::fingerprint;
+use crate::rig::{Rig, fingerprint};
 use crate::simulation::View;
 
 /// The file format's name.
 pub const DETECTOR_FORMAT: &str = "ambfdi-detector";
 /// The file format's version.
-pub const DETECTOR_FORMAT_VERSION: u32 = 1;
+pub const DETECTOR_FORMAT_VERSION: u32 = 2;
 
 /// Errors loading a detector.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -100,14 +100,12 @@ pub struct Detector {
     pub rig_name: String,
     /// Fingerprint of the rig.
     pub rig_hash: String,
-    /// The rig file text the detector was trained on.
-    pub rig_toml: String,
+    /// The rig the detector was trained for.
+    pub rig: Rig,
     /// Measured signals.
     pub measured: Vec<String>,
     /// Training settings (seed included).
     pub training: TrainingSettings,
-    /// Wall time of the training (s).
-    pub training_seconds: f64,
     /// Nominal parameters of the AMB axes.
     pub axes: Vec<AxisNominal>,
     /// Trained networks.
@@ -119,6 +117,9 @@ pub struct Detector {
     /// Active diagnosis by test-signal injection, when the detector was trained with it.
     #[serde(default)]
     pub active: Option<super::active::ActiveDetector>,
+    /// RMS of each channel the detector reads, on the healthy model at its nominal excitation
+    /// (30 % noise), in the true view: the reference of the records' plausibility check.
+    pub expected_rms: BTreeMap<String, f64>,
     /// Fingerprint of everything above.
     pub checksum: String,
 }
@@ -168,6 +169,13 @@ impl Detector {
         }
         let d: Detector =
             serde_json::from_value(v).map_err(|e| DetectorError::Corrupt(e.to_string()))?;
+        if d.rig.hash() != d.rig_hash {
+            return Err(DetectorError::Corrupt(format!(
+                "the stored rig's hash {} differs from the recorded {}",
+                d.rig.hash(),
+                d.rig_hash
+            )));
+        }
         let actual = d.content_checksum();
         if actual != d.checksum {
             return Err(DetectorError::Checksum {
@@ -217,6 +225,24 @@ impl Detector {
             for l in [c.a, c.b] {
                 if !v.contains(&l) {
                     v.push(l);
+                }
+            }
+        }
+        v
+    }
+
+    /// The speed band (rpm) the detector covers: its training range.
+    pub fn speed_band(&self) -> [f64; 2] {
+        self.training.speed_range(&self.rig)
+    }
+
+    /// Every channel a record should hold: the networks' and the test-signal rows'.
+    pub fn record_channels(&self) -> Vec<String> {
+        let mut v = self.channels();
+        if let Some(a) = &self.active {
+            for c in a.channels() {
+                if !v.contains(&c) {
+                    v.push(c);
                 }
             }
         }

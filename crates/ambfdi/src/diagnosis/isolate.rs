@@ -1,69 +1,23 @@
-//! Isolation: the exceeded thresholds read against the signature table. Healthy; a fault with
-//! kind and location; or ambiguous, with the candidates; and a plain statement of the fault kinds
-//! the residuals in use cannot see.
+//! Isolation: the exceeded thresholds read against the signature table, giving every minimal set
+//! of candidate faults that explains them (none, one, or several).
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use super::signature::{SignatureEntry, SignatureTable};
-use crate::fault::{FaultKind, Location};
+use super::verdict::{DiagnosedFault, Exceedance, ResidualId};
 
-/// Verdict.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    /// No threshold exceeded.
-    Healthy,
-    /// One explanation.
-    Fault,
-    /// Several explanations, or none in the table.
-    Ambiguous,
-}
-
-/// A diagnosed fault.
+/// What the passive residuals say: the networks over their thresholds and the minimal sets of
+/// candidate faults that explain them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DiagnosedFault {
-    /// Kind (`sensor-gain`, ...).
-    pub kind: FaultKind,
-    /// Axis label (`z1`), element or node number.
-    pub axis: String,
-    /// Estimated faulty parameter (SI), when the residuals allow it.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub estimate: Option<f64>,
-    /// Interval of the estimate `[low, high]`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub interval: Option<[f64; 2]>,
-    /// Unit of the estimate.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub unit: Option<String>,
-}
-
-/// A diagnosis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Diagnosis {
-    /// Verdict.
-    pub status: Status,
-    /// The fault(s) of the unique explanation (empty unless `fault`).
-    pub faults: Vec<DiagnosedFault>,
-    /// For `ambiguous`: every minimal explanation, each a list of `kind:location`.
-    pub candidates: Vec<Vec<String>>,
-    /// Networks over their threshold.
-    pub exceeded: Vec<String>,
-    /// Weakest evidence: the smallest MSD/threshold among the exceeded networks (how sure).
+pub struct Isolation {
+    /// Networks over their thresholds.
+    pub exceeded: Vec<Exceedance>,
+    /// The smallest MSD/threshold among them.
     pub strength: Option<f64>,
-    /// Fault kinds none of the residuals in use can see.
-    pub invisible_kinds: Vec<FaultKind>,
-    /// A readable account.
-    pub text: String,
-}
-
-fn location_label(l: &Location) -> String {
-    l.to_string()
-}
-
-fn entry_label(e: &SignatureEntry) -> String {
-    format!("{}:{}", e.kind.name(), location_label(&e.location))
+    /// Every minimal explanation (empty when nothing is exceeded, or when nothing explains it).
+    pub explanations: Vec<Vec<DiagnosedFault>>,
 }
 
 /// Isolate from the per-network MSD and thresholds with a signature table; explanations of up to
@@ -73,34 +27,25 @@ pub fn isolate(
     thresholds: &BTreeMap<String, f64>,
     table: &SignatureTable,
     max_faults: usize,
-) -> Diagnosis {
+) -> Isolation {
     let exceeded: Vec<String> = msd
         .iter()
         .filter(|(n, v)| thresholds.get(*n).is_some_and(|t| **v > *t))
         .map(|(n, _)| n.clone())
         .collect();
-    let invisible_kinds = table.invisible_kinds();
-    let blind_text = if invisible_kinds.is_empty() {
-        String::new()
-    } else {
-        format!(
-            " The residuals in use cannot see {} faults at any location (the model gives them no signature), so this verdict does not rule them out.",
-            invisible_kinds
-                .iter()
-                .map(|k| k.name())
-                .collect::<Vec<_>>()
-                .join(" or ")
-        )
-    };
+    let exceedances: Vec<Exceedance> = exceeded
+        .iter()
+        .map(|n| Exceedance {
+            residual: ResidualId::Network { name: n.clone() },
+            value: msd[n],
+            threshold: thresholds[n],
+        })
+        .collect();
     if exceeded.is_empty() {
-        return Diagnosis {
-            status: Status::Healthy,
-            faults: vec![],
-            candidates: vec![],
-            exceeded,
+        return Isolation {
+            exceeded: exceedances,
             strength: None,
-            invisible_kinds,
-            text: format!("Healthy: no network exceeds its threshold.{blind_text}"),
+            explanations: vec![],
         };
     }
     let strength = exceeded
@@ -115,7 +60,7 @@ pub fn isolate(
         .collect();
     // A set explains the record if every exceeded network is one the set can move, and each member
     // clearly moves a network that no other member could.
-    let mut explanations: Vec<Vec<&SignatureEntry>> = Vec::new();
+    let mut explanations: Vec<Vec<DiagnosedFault>> = Vec::new();
     for size in 1..=max_faults.max(1) {
         combos(&usable, size, &mut |set: &[&SignatureEntry]| {
             let explained = exceeded
@@ -132,88 +77,21 @@ pub fn isolate(
                 })
             });
             if explained && needed && minimal {
-                explanations.push(set.to_vec());
+                explanations.push(
+                    set.iter()
+                        .map(|e| DiagnosedFault::new(e.kind, e.location))
+                        .collect(),
+                );
             }
         });
         if !explanations.is_empty() {
             break;
         }
     }
-    let over = exceeded
-        .iter()
-        .map(|n| format!("{n} {:.2} % (threshold {:.2} %)", msd[n], thresholds[n]))
-        .collect::<Vec<_>>()
-        .join(", ");
-    match explanations.len() {
-        0 => Diagnosis {
-            status: Status::Ambiguous,
-            faults: vec![],
-            candidates: vec![],
-            exceeded,
-            strength: Some(strength),
-            invisible_kinds,
-            text: format!(
-                "Abnormal, not isolable: {over}; no fault of up to {max_faults} in the signature table gives this pattern.{blind_text}"
-            ),
-        },
-        1 => {
-            let set = &explanations[0];
-            let faults: Vec<DiagnosedFault> = set
-                .iter()
-                .map(|e| DiagnosedFault {
-                    kind: e.kind,
-                    axis: location_label(&e.location),
-                    estimate: None,
-                    interval: None,
-                    unit: None,
-                })
-                .collect();
-            let names = set
-                .iter()
-                .map(|e| entry_label(e))
-                .collect::<Vec<_>>()
-                .join(" and ");
-            let kind_note = if set.iter().all(|e| e.kind.is_electrical()) {
-                "electrical"
-            } else if set.iter().all(|e| !e.kind.is_electrical()) {
-                "mechanical (not electrical)"
-            } else {
-                "mixed electrical and mechanical"
-            };
-            Diagnosis {
-                status: Status::Fault,
-                faults,
-                candidates: vec![set.iter().map(|e| entry_label(e)).collect()],
-                exceeded,
-                strength: Some(strength),
-                invisible_kinds,
-                text: format!(
-                    "Fault: {names} ({kind_note}); evidence {over}; weakest evidence {strength:.1}x its threshold.{blind_text}"
-                ),
-            }
-        }
-        _ => {
-            let cands: Vec<Vec<String>> = explanations
-                .iter()
-                .map(|s| s.iter().map(|e| entry_label(e)).collect())
-                .collect();
-            Diagnosis {
-                status: Status::Ambiguous,
-                faults: vec![],
-                candidates: cands.clone(),
-                exceeded,
-                strength: Some(strength),
-                invisible_kinds,
-                text: format!(
-                    "Abnormal, ambiguous: {over}; the residuals cannot tell apart {}.{blind_text}",
-                    cands
-                        .iter()
-                        .map(|c| c.join(" + "))
-                        .collect::<Vec<_>>()
-                        .join(" | ")
-                ),
-            }
-        }
+    Isolation {
+        exceeded: exceedances,
+        strength: Some(strength),
+        explanations,
     }
 }
 

@@ -1,32 +1,46 @@
 //! Detection and diagnosis: the MSD index, thresholds calibrated on healthy simulations, the fault
-//! signature table, isolation, and saved detectors (method.md sections 8-10).
+//! signature table, isolation, active diagnosis by test signals, saved detectors, and the one path
+//! from a record's evidence to a typed [`Diagnosis`] (method.md sections 8-11).
 
 pub mod active;
 mod calibrate;
-mod detect;
 mod detector;
+mod diagnose;
+mod evidence;
 mod isolate;
+mod merge;
 mod msd;
+mod outcome;
+mod passive;
 mod record;
 mod signature;
 mod train;
+mod verdict;
 
 pub use calibrate::{CalibrationSettings, HealthyRecord, calibrate, healthy_records};
-pub use detect::{Detection, detect};
 pub use detector::{
     AxisNominal, Calibration, CalibrationRecord, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION,
     Detector, DetectorError,
 };
-pub use isolate::{DiagnosedFault, Diagnosis, Status, isolate};
-pub use msd::{NetworkMsd, WindowValues, network_msd};
-pub use record::{
-    RecordSettings, channel_labels, channel_pairs, simulate_windows, simulate_windows_with,
+pub use diagnose::{IMPLAUSIBLE_RATIO, SATURATED_FRACTION, diagnose};
+pub use evidence::{
+    ChannelSummary, Evidence, EvidenceSettings, EvidenceSink, channel_labels, channel_pairs,
 };
+pub use isolate::{Isolation, isolate};
+pub use merge::{Merged, merge};
+pub use msd::{NetworkMsd, WindowValues, network_msd};
+pub use outcome::{Diagnosis, RecordSummary};
+pub use passive::{PassiveEvidence, passive, t975};
+pub use record::{RecordSettings, simulate_evidence, simulate_windows, simulate_windows_with};
 pub use signature::{
     SignatureEntry, SignatureTable, analytic_msd, analytic_values, candidate_faults,
     signature_table,
 };
 pub use train::{DetectorSettings, Stage, train_detector};
+pub use verdict::{
+    BlindSpot, DataProblem, DiagnosedFault, Estimate, Exceedance, Hypothesis, Note, Remedy,
+    ResidualId, Source, Status,
+};
 
 use crate::closed_loop::ClosedLoopError;
 use crate::residual::ResidualError;
@@ -50,6 +64,9 @@ pub enum DiagnosisError {
     /// An analysis failure.
     #[error(transparent)]
     Analysis(#[from] crate::analysis::AnalysisError),
+    /// A fault that does not fit the rig.
+    #[error(transparent)]
+    Fault(#[from] crate::fault::FaultError),
     /// Bad settings.
     #[error("{0}")]
     Settings(String),

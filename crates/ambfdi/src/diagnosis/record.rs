@@ -4,6 +4,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::DiagnosisError;
+use super::detector::Detector;
+use super::evidence::{Evidence, EvidenceSettings, EvidenceSink, channel_labels, channel_pairs};
 use super::msd::WindowValues;
 use crate::correlation::WindowedCorrelation;
 use crate::residual::CorrRef;
@@ -43,39 +45,6 @@ impl Default for RecordSettings {
             view: View::True,
         }
     }
-}
-
-/// The channel labels of a list of correlations, in first-use order.
-pub fn channel_labels(correlations: &[CorrRef]) -> Vec<String> {
-    let mut labels: Vec<String> = Vec::new();
-    for c in correlations {
-        for l in [&c.a, &c.b] {
-            if !labels.contains(l) {
-                labels.push(l.clone());
-            }
-        }
-    }
-    labels
-}
-
-/// Channel-index pairs of correlations over `labels`.
-///
-/// # Errors
-/// [`DiagnosisError::Data`] naming a missing channel.
-pub fn channel_pairs(
-    labels: &[String],
-    correlations: &[CorrRef],
-) -> Result<Vec<(usize, usize)>, DiagnosisError> {
-    let find = |l: &str| {
-        labels
-            .iter()
-            .position(|x| x == l)
-            .ok_or_else(|| DiagnosisError::Data(format!("the data lack the channel `{l}`")))
-    };
-    correlations
-        .iter()
-        .map(|c| Ok((find(&c.a)?, find(&c.b)?)))
-        .collect()
 }
 
 /// Simulate a record of a (possibly faulty) rig and return its windowed correlations.
@@ -127,4 +96,60 @@ pub fn simulate_windows_with(
         correlations: correlations.to_vec(),
         rows: acc.windows.iter().map(|w| w.values.clone()).collect(),
     })
+}
+
+/// Simulate a record of a (possibly faulty) rig as a detector reads it: its networks' channels
+/// and, when the detector has test signals, the signals injected and their channels; reduced to
+/// the evidence [`super::diagnose`] takes, through the same sink a recorded file goes through.
+///
+/// # Errors
+/// An unstable loop, bad settings, or a simulation failure.
+pub fn simulate_evidence(
+    detector: &Detector,
+    rig: &Rig,
+    s: &RecordSettings,
+) -> Result<Evidence, DiagnosisError> {
+    if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
+        return Err(DiagnosisError::Settings(format!(
+            "a record needs windows >= 1 of positive length (got {} of {} s)",
+            s.windows, s.window_s
+        )));
+    }
+    let cl = rig.closed_loop()?;
+    let signals = detector
+        .active
+        .as_ref()
+        .map(|a| a.design.signals.clone())
+        .unwrap_or_default();
+    let mut labels = detector.record_channels();
+    if labels.is_empty() {
+        labels = detector.channels();
+    }
+    let settings = EvidenceSettings {
+        view: s.view,
+        window_s: s.window_s,
+        rate_hz: s.rate_hz,
+        speed_rpm: None,
+    };
+    let mut sink = EvidenceSink::new(detector, &labels, settings)?;
+    let plan = SimulationPlan::with_injection(
+        &cl,
+        &rig.excitation,
+        sink.labels(),
+        s.view,
+        s.rate_hz,
+        &signals,
+    )?;
+    let window = (s.window_s * s.rate_hz).round() as u64;
+    run(
+        &plan,
+        RunOptions {
+            seed: s.seed,
+            n_samples: window * s.windows as u64,
+            stationary_start: true,
+        },
+        &mut sink,
+        &mut |_| {},
+    )?;
+    Ok(sink.finish())
 }

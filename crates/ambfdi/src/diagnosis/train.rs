@@ -1,7 +1,7 @@
 //! Training a detector on the healthy model: equations, networks, training set, Levenberg–Marquardt,
 //! threshold calibration and signature tables, sealed into a [`Detector`].
 
-use std::time::Instant;
+use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
@@ -54,11 +54,9 @@ pub enum Stage {
 /// An unstable rig, a bad network definition, or a failed training step.
 pub fn train_detector(
     rig: &Rig,
-    rig_toml: &str,
     settings: &DetectorSettings,
     progress: &(dyn Fn(Stage) + Sync),
 ) -> Result<Detector, DiagnosisError> {
-    let t0 = Instant::now();
     settings.training.validate()?;
     settings.calibration.validate()?;
     let cl = rig.closed_loop()?;
@@ -203,8 +201,95 @@ pub fn train_detector(
         None => None,
     };
     progress(Stage::Signatures);
-    let axes = rig
-        .amb_axes()
+    let axes = axis_nominals(rig);
+    let mut d = Detector {
+        format: DETECTOR_FORMAT.into(),
+        format_version: DETECTOR_FORMAT_VERSION,
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        rig_name: rig.name.clone(),
+        rig_hash: rig.hash(),
+        rig: rig.clone(),
+        measured: measured.labels,
+        training: settings.training.clone(),
+        axes,
+        networks,
+        calibration,
+        signatures,
+        expected_rms: BTreeMap::new(),
+        active,
+        checksum: String::new(),
+    };
+    let channels = d.record_channels();
+    d.expected_rms = expected_rms(rig, &channels, &signals);
+    d.seal();
+    Ok(d)
+}
+
+/// RMS of each channel on the healthy model at its nominal excitation and 30 % noise (true view),
+/// with the test signals on: the reference for the records' plausibility check. Channels the model
+/// cannot express are left out.
+fn expected_rms(
+    rig: &Rig,
+    channels: &[String],
+    signals: &[crate::excitation::TestSignal],
+) -> BTreeMap<String, f64> {
+    let mut healthy = rig.clone();
+    healthy.excitation.noise = healthy.excitation.noise.at_level(30.0);
+    let mut out = BTreeMap::new();
+    for c in channels {
+        let corr = [CorrRef::new(c, c)];
+        if let Ok(v) = super::signature::analytic_values(&healthy, View::True, &corr, signals)
+            && let Some(ms) = v.first()
+            && ms.is_finite()
+            && *ms > 0.0
+        {
+            out.insert(c.clone(), ms.sqrt());
+        }
+    }
+    out
+}
+
+impl Detector {
+    /// A detector with test signals only (no networks): what the active rows alone conclude.
+    pub fn active_only(rig: &Rig, active: super::active::ActiveDetector) -> Detector {
+        let signals = active.design.signals.clone();
+        let calibration = super::detector::Calibration {
+            rate_hz: active.design.rate_hz,
+            window_s: active.window_s,
+            windows: 1,
+            margin: 1.0,
+            floor_percent: 0.0,
+            records: vec![],
+            thresholds: BTreeMap::new(),
+            healthy_level: BTreeMap::new(),
+        };
+        let mut d = Detector {
+            format: DETECTOR_FORMAT.into(),
+            format_version: DETECTOR_FORMAT_VERSION,
+            tool_version: env!("CARGO_PKG_VERSION").into(),
+            rig_name: rig.name.clone(),
+            rig_hash: rig.hash(),
+            rig: rig.clone(),
+            measured: vec![],
+            training: TrainingSettings::default(),
+            axes: axis_nominals(rig),
+            networks: vec![],
+            calibration,
+            signatures: vec![],
+            expected_rms: BTreeMap::new(),
+            active: Some(active),
+            checksum: String::new(),
+        };
+        let channels = d.record_channels();
+        d.expected_rms = expected_rms(rig, &channels, &signals);
+        d.seal();
+        d
+    }
+}
+
+/// Nominal parameters of every AMB axis.
+fn axis_nominals(rig: &Rig) -> Vec<AxisNominal> {
+    rig.amb_axes()
         .into_iter()
         .filter_map(|axis| {
             rig.bearings.iter().find_map(|b| match b {
@@ -217,24 +302,5 @@ pub fn train_detector(
                 _ => None,
             })
         })
-        .collect();
-    let mut d = Detector {
-        format: DETECTOR_FORMAT.into(),
-        format_version: DETECTOR_FORMAT_VERSION,
-        tool_version: env!("CARGO_PKG_VERSION").into(),
-        rig_name: rig.name.clone(),
-        rig_hash: rig.hash(),
-        rig_toml: rig_toml.to_string(),
-        measured: measured.labels,
-        training: settings.training.clone(),
-        training_seconds: t0.elapsed().as_secs_f64(),
-        axes,
-        networks,
-        calibration,
-        signatures,
-        active,
-        checksum: String::new(),
-    };
-    d.seal();
-    Ok(d)
+        .collect()
 }

@@ -83,13 +83,98 @@ impl FaultKind {
     }
 
     /// SI unit of the fault's value.
-    pub fn unit(self) -> &'static str {
+    pub fn unit(self) -> Unit {
         match self {
-            FaultKind::SensorGain => "V/m",
-            FaultKind::BiasCurrent => "A",
-            FaultKind::AmplifierGain => "A/V",
-            FaultKind::ShaftStiffness => "",
-            FaultKind::Unbalance => "kg",
+            FaultKind::SensorGain => Unit::VoltPerMetre,
+            FaultKind::BiasCurrent => Unit::Ampere,
+            FaultKind::AmplifierGain => Unit::AmperePerVolt,
+            FaultKind::ShaftStiffness => Unit::Factor,
+            FaultKind::Unbalance => Unit::Kilogram,
+        }
+    }
+
+    /// Words for prose (`sensor gain`).
+    pub fn words(self) -> &'static str {
+        match self {
+            FaultKind::SensorGain => "sensor gain",
+            FaultKind::BiasCurrent => "bias current",
+            FaultKind::AmplifierGain => "amplifier gain",
+            FaultKind::ShaftStiffness => "shaft stiffness",
+            FaultKind::Unbalance => "unbalance",
+        }
+    }
+}
+
+impl std::fmt::Display for FaultKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The SI unit of a fault's value (serialised as its symbol).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Unit {
+    /// Sensor gain.
+    #[serde(rename = "V/m")]
+    VoltPerMetre,
+    /// Bias current.
+    #[serde(rename = "A")]
+    Ampere,
+    /// Amplifier gain.
+    #[serde(rename = "A/V")]
+    AmperePerVolt,
+    /// A factor (on EI): no unit.
+    #[serde(rename = "")]
+    Factor,
+    /// Unbalance mass.
+    #[serde(rename = "kg")]
+    Kilogram,
+}
+
+impl Unit {
+    /// The symbol.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::VoltPerMetre => "V/m",
+            Unit::Ampere => "A",
+            Unit::AmperePerVolt => "A/V",
+            Unit::Factor => "",
+            Unit::Kilogram => "kg",
+        }
+    }
+
+    /// Decimals that show a value of this unit to about 0.01 % of its nominal size.
+    pub fn decimals(self) -> usize {
+        match self {
+            Unit::VoltPerMetre => 0,
+            Unit::Ampere | Unit::AmperePerVolt | Unit::Factor => 4,
+            Unit::Kilogram => 6,
+        }
+    }
+}
+
+impl std::fmt::Display for Unit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.symbol())
+    }
+}
+
+impl Location {
+    /// Parse a location label for a fault kind: an axis (`z1`) for the electrical kinds, a
+    /// 1-based element or node number otherwise.
+    pub fn parse_for(kind: FaultKind, s: &str) -> Option<Location> {
+        match kind {
+            FaultKind::SensorGain | FaultKind::BiasCurrent | FaultKind::AmplifierGain => {
+                AxisId::parse(s).map(Location::Axis)
+            }
+            FaultKind::ShaftStiffness => {
+                let n: usize = s.trim().parse().ok()?;
+                n.checked_sub(1).map(Location::Element)
+            }
+            FaultKind::Unbalance => {
+                let n: usize = s.trim().parse().ok()?;
+                n.checked_sub(1).map(Location::Node)
+            }
         }
     }
 }

@@ -75,6 +75,75 @@ pub fn read_csv_header(path: &Path) -> Result<Vec<String>, IoError> {
     parse_header(path, &line)
 }
 
+/// The header and sample rate of a CSV file, from its first lines.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CsvProbe {
+    /// Channel labels (without `t`).
+    pub labels: Vec<String>,
+    /// Sample rate from the first two time stamps (Hz).
+    pub rate_hz: f64,
+}
+
+/// Read the header and the first two rows' time stamps of a CSV file.
+///
+/// # Errors
+/// [`IoError`] for a missing file, a bad header, or fewer than two increasing time stamps.
+pub fn probe_csv(path: &Path) -> Result<CsvProbe, IoError> {
+    let mut r = open(path)?;
+    let os = |source| IoError::Os {
+        path: path.display().to_string(),
+        source,
+    };
+    let fmt = |line: u64, message: String| IoError::Format {
+        path: path.display().to_string(),
+        line,
+        message,
+    };
+    let mut line = String::new();
+    if r.read_line(&mut line).map_err(os)? == 0 {
+        return Err(fmt(
+            1,
+            "the file is empty (expected a header `t,<channels>`)".into(),
+        ));
+    }
+    let labels = parse_header(path, &line)?;
+    let mut times = Vec::new();
+    let mut lineno = 1;
+    while times.len() < 2 {
+        line.clear();
+        if r.read_line(&mut line).map_err(os)? == 0 {
+            return Err(fmt(
+                lineno,
+                format!(
+                    "{} sample(s): at least two are needed to know the rate",
+                    times.len()
+                ),
+            ));
+        }
+        lineno += 1;
+        let text = line.trim();
+        if text.is_empty() {
+            continue;
+        }
+        let field = text.split(',').next().unwrap_or("").trim();
+        let t: f64 = field
+            .parse()
+            .map_err(|_| fmt(lineno, format!("column `t`: `{field}` is not a number")))?;
+        times.push(t);
+    }
+    let dt = times[1] - times[0];
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(fmt(
+            lineno,
+            format!("time {} s does not increase from {} s", times[1], times[0]),
+        ));
+    }
+    Ok(CsvProbe {
+        labels,
+        rate_hz: 1.0 / dt,
+    })
+}
+
 /// Stream a CSV file into `sink`, selecting `columns` (all when `None`) in the given order.
 ///
 /// # Errors

@@ -1,11 +1,29 @@
-//! Files: the time-series CSV format (`t,<channel labels>`), its metadata sidecar, and atomic
-//! writes. A layer on top of the numerical modules.
+//! Records: the time-series CSV format (`t,<channel labels>`), its metadata sidecar, atomic writes,
+//! and [`Record::read`], which reduces a file to the evidence a detector diagnoses.
 
 mod csv_in;
 mod csv_out;
+mod read;
 
-pub use csv_in::{CsvInfo, read_csv, read_csv_header};
+pub use csv_in::{CsvInfo, CsvProbe, probe_csv, read_csv, read_csv_header};
 pub use csv_out::{CsvWriter, metadata_path, write_atomic};
+pub use read::{ReadNote, ReadOptions, Record, Sidecar};
+
+/// Errors reading a record for a detector.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The file could not be read or parsed.
+    #[error(transparent)]
+    Io(IoError),
+    /// The content does not fit the detector.
+    #[error("{path}: {message}")]
+    Content {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+}
 
 /// Errors reading or writing data files.
 #[derive(Debug, thiserror::Error)]

@@ -1,8 +1,6 @@
 //! The training set of method.md section 8 (analytic correlations of the healthy model at random
 //! operating conditions) and the training of the networks by Levenberg–Marquardt.
 
-use std::time::Instant;
-
 use nalgebra::DMatrix;
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
@@ -380,8 +378,6 @@ pub struct TrainingReport {
     pub termination: Termination,
     /// Which restart was kept.
     pub restart_index: usize,
-    /// Wall time (s).
-    pub seconds: f64,
     /// MSD (%) on the held-out samples, network.
     pub validation_msd_percent: f64,
     /// MSD (%) on the held-out samples, linear baseline.
@@ -444,7 +440,6 @@ pub fn train_networks(
                 network: spec.name.clone(),
                 message: e.to_string(),
             };
-            let t0 = Instant::now();
             let (mut x, mut y) = train.network_data(spec)?;
             if settings.jitter > 0.0 {
                 let (x0, y0) = (x.clone(), y.clone());
@@ -470,7 +465,6 @@ pub fn train_networks(
                 NetworkModel::fit(&x, &y, &settings.network).map_err(err)?
             };
             let (linear, _) = LinearModel::fit(&x, &y, &LinearSettings::default()).map_err(err)?;
-            let seconds = t0.elapsed().as_secs_f64();
             let (vx, vy) = validation.network_data(spec)?;
             let trained = TrainedNetwork {
                 spec: spec.clone(),
@@ -482,7 +476,6 @@ pub fn train_networks(
                     iterations: res.iterations,
                     termination: res.termination,
                     restart_index: res.restart_index,
-                    seconds,
                     validation_msd_percent: f64::NAN,
                     linear_validation_msd_percent: f64::NAN,
                     candidate: 0,
@@ -506,7 +499,6 @@ pub fn train_networks(
                     iterations: res.iterations,
                     termination: res.termination,
                     restart_index: res.restart_index,
-                    seconds,
                     validation_msd_percent: vmsd,
                     linear_validation_msd_percent: lmsd,
                     candidate: 0,

@@ -91,7 +91,7 @@ pub fn account(
             .faults
             .iter()
             .filter(|f| f.kind == FaultKind::SensorGain)
-            .map(|f| f.axis.clone())
+            .map(|f| f.location.to_string())
             .collect();
         let mut a = axes.clone();
         a.sort();
@@ -101,11 +101,10 @@ pub fn account(
             diag_ok += 1;
         }
         for f in &r.diagnosis.faults {
-            if let (Some(e), Some(fl)) = (
-                f.estimate,
-                faults.iter().find(|x| x.location.to_string() == f.axis),
-            ) {
-                est_err = est_err.max(100.0 * (e - fl.value).abs() / fl.value);
+            if let (Some(e), Some(fl)) =
+                (f.estimate, faults.iter().find(|x| x.location == f.location))
+            {
+                est_err = est_err.max(100.0 * (e.value - fl.value).abs() / fl.value);
             }
         }
     }
@@ -182,7 +181,7 @@ pub fn active_account(a: &super::ActiveStudy, view: View) -> String {
             .faults
             .iter()
             .filter(|f| f.kind == kind)
-            .map(|f| f.axis.clone())
+            .map(|f| f.location.to_string())
             .collect();
         got.sort();
         r.diagnosis.status == Status::Fault && got == want && r.diagnosis.faults.len() == want.len()
@@ -207,7 +206,11 @@ pub fn active_account(a: &super::ActiveStudy, view: View) -> String {
                 "{}:{} with {}",
                 e.kind.name(),
                 e.axis,
-                e.indistinguishable_from.join(", ")
+                e.indistinguishable_from
+                    .iter()
+                    .map(|f| f.key())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         })
         .collect();

@@ -7,14 +7,13 @@ mod account;
 pub mod paper;
 
 use std::collections::BTreeMap;
-use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::diagnosis::{
-    Detector, DetectorSettings, Diagnosis, DiagnosisError, RecordSettings, Stage, detect,
-    simulate_windows, train_detector,
+    Detector, DetectorSettings, Diagnosis, DiagnosisError, RecordSettings, Stage, diagnose,
+    simulate_evidence, train_detector,
 };
 use crate::fault::{Fault, apply, format_faults, parse_fault};
 use crate::rig::Rig;
@@ -98,10 +97,6 @@ pub struct StudyResult {
     pub table5: Vec<CaseResult>,
     /// What reproduces and what does not, and why (computed from the rows).
     pub account: Vec<String>,
-    /// Wall time of the training (s).
-    pub training_seconds: f64,
-    /// Wall time of the whole study (s).
-    pub seconds: f64,
     /// The cases of Tables 4 and 5 under active diagnosis (test signals on the z axes; beyond the
     /// paper), beside the passive result.
     #[serde(default)]
@@ -128,8 +123,8 @@ pub struct ActiveCase {
     pub case: String,
     /// Seed of the record.
     pub seed: u64,
-    /// The active diagnosis.
-    pub diagnosis: crate::diagnosis::active::ActiveDiagnosis,
+    /// The diagnosis with the test-signal rows alone.
+    pub diagnosis: Diagnosis,
     /// Status of the passive (paper) diagnosis of the same case, from its table.
     pub passive_status: crate::diagnosis::Status,
     /// Largest relative error (%) of the estimates at the faulty axes against the injected truth.
@@ -157,24 +152,21 @@ fn case_seed(seed: u64, index: usize) -> u64 {
 /// A failure of training or of any case's simulation.
 pub fn run_study(
     rig: &Rig,
-    rig_toml: &str,
     detector_settings: &DetectorSettings,
     settings: &StudySettings,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<StudyResult, DiagnosisError> {
-    let t0 = Instant::now();
     let mut ds = detector_settings.clone();
     ds.training.seed = settings.seed;
     ds.training.network.lm.seed = settings.seed;
     ds.calibration.seed = settings.seed;
     ds.calibration.window_s = settings.window_s;
     ds.calibration.windows = settings.windows;
-    let detector = train_detector(rig, rig_toml, &ds, &|s| {
+    let detector = train_detector(rig, &ds, &|s| {
         if s != Stage::Samples {
             progress("training");
         }
     })?;
-    let training_seconds = t0.elapsed().as_secs_f64();
     progress("trained");
     type Job = (String, String, f64, Vec<Fault>, [f64; 4]);
     let mut jobs: Vec<Job> = Vec::new();
@@ -196,17 +188,16 @@ pub fn run_study(
             *vals,
         ));
     }
-    let corrs = detector.correlations();
     let rows: Result<Vec<CaseResult>, DiagnosisError> = jobs
         .par_iter()
         .enumerate()
         .map(|(i, (table, case, noise, faults, vals))| {
-            let mut r = apply(rig, faults).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
+            let mut r = apply(rig, faults)?;
             r.excitation.noise = r.excitation.noise.at_level(*noise);
             let seed = case_seed(settings.seed, i);
-            let values = simulate_windows(
+            let evidence = simulate_evidence(
+                &detector,
                 &r,
-                &corrs,
                 &RecordSettings {
                     rate_hz: detector.calibration.rate_hz,
                     window_s: settings.window_s,
@@ -215,7 +206,10 @@ pub fn run_study(
                     view: settings.view,
                 },
             )?;
-            let det = detect(&detector, &values, settings.view, settings.window_s)?;
+            let diagnosis = diagnose(&detector, &evidence)?;
+            let det = diagnosis.passive.clone().ok_or_else(|| {
+                DiagnosisError::Data("the study's detector has no networks".into())
+            })?;
             let pick = |m: &BTreeMap<String, f64>| -> BTreeMap<String, f64> {
                 paper::NETWORKS
                     .iter()
@@ -236,7 +230,7 @@ pub fn run_study(
                     .zip(vals.iter())
                     .map(|(n, v)| (n.to_string(), *v))
                     .collect(),
-                diagnosis: det.diagnosis,
+                diagnosis,
             })
         })
         .collect();
@@ -266,8 +260,6 @@ pub fn run_study(
         table4,
         table5,
         account,
-        training_seconds,
-        seconds: t0.elapsed().as_secs_f64(),
         active,
     })
 }
@@ -288,6 +280,7 @@ fn active_study(
     let inj = crate::excitation::InjectionSettings::multisine(axes);
     let ad =
         crate::diagnosis::active::build_active(rig, &inj, 1e4, settings.window_s, settings.seed)?;
+    let detector = Detector::active_only(rig, ad.clone());
     let rows: Result<Vec<ActiveCase>, DiagnosisError> = table4
         .iter()
         .chain(table5.iter())
@@ -297,27 +290,30 @@ fn active_study(
         .map(|(i, r)| {
             let faults =
                 parse_fault(&r.case).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
-            let mut fr =
-                apply(rig, &faults).map_err(|e| DiagnosisError::Settings(e.to_string()))?;
+            let mut fr = apply(rig, &faults)?;
             fr.excitation.noise = fr.excitation.noise.at_level(settings.noise_percent);
             let seed = case_seed(settings.seed, 1000 + i);
-            let spec = crate::diagnosis::active::simulate_active(
+            let evidence = simulate_evidence(
+                &detector,
                 &fr,
-                &ad,
-                settings.view,
-                settings.window_s * settings.windows as f64,
-                seed,
+                &RecordSettings {
+                    rate_hz: ad.design.rate_hz,
+                    window_s: settings.window_s,
+                    windows: settings.windows,
+                    seed,
+                    view: settings.view,
+                },
             )?;
-            let d = crate::diagnosis::active::diagnose_active(&ad, &spec, settings.view)?;
+            let d = diagnose(&detector, &evidence)?;
             let err = faults
                 .iter()
                 .filter_map(|f| {
                     let e = d
-                        .faults
-                        .iter()
-                        .find(|x| x.kind == f.kind && x.axis == f.location.to_string())?
+                        .candidates()
+                        .into_iter()
+                        .find(|x| x.kind == f.kind && x.location == f.location)?
                         .estimate?;
-                    Some(100.0 * ((e - f.value) / f.value).abs())
+                    Some(100.0 * ((e.value - f.value) / f.value).abs())
                 })
                 .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
             Ok(ActiveCase {
