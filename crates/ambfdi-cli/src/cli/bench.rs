@@ -271,7 +271,8 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         "aim < 10 s",
     );
     println!("\nActive diagnosis (multisine on z1, z4, 10 %, 30 % noise)");
-    use ambfdi::diagnosis::active::{build_active, diagnose_active, simulate_active};
+    use ambfdi::diagnosis::active::build_active;
+    use ambfdi::diagnosis::{Detector, RecordSettings, diagnose, simulate_evidence};
     let axes: Vec<ambfdi::bearing::AxisId> = rig
         .amb_axes()
         .into_iter()
@@ -284,14 +285,22 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         4.0,
         1,
     )?;
+    let detector = Detector::active_only(&rig, ad);
     let faulty = ambfdi::fault::apply(&rig, &ambfdi::fault::parse_fault("bias-current:z1=0.25")?)?;
-    let spec = simulate_active(&faulty, &ad, View::True, 4.0, 3)?;
+    let record = |window_s: f64, seed: u64| RecordSettings {
+        rate_hz: 1e4,
+        window_s,
+        windows: 1,
+        seed,
+        view: View::True,
+    };
+    let evidence = simulate_evidence(&detector, &faulty, &record(4.0, 3))?;
     let t = best(5, || {
-        diagnose_active(&ad, &spec, View::True)?;
+        diagnose(&detector, &evidence)?;
         Ok(())
     })?;
     row(
-        "diagnosis of a 4 s window (spectra given), per injected axis",
+        "diagnosis of a 4 s window (evidence given), per injected axis",
         format!("{:.2} ms", 1e3 * t / 2.0),
         "",
     );
@@ -300,12 +309,12 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     for w in [0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 3.0, 4.0] {
         let mut worst: f64 = 0.0;
         for seed in 0..seeds {
-            let spec = simulate_active(&faulty, &ad, View::True, w, 100 + seed)?;
-            let d = diagnose_active(&ad, &spec, View::True)?;
+            let evidence = simulate_evidence(&detector, &faulty, &record(w, 100 + seed))?;
+            let d = diagnose(&detector, &evidence)?;
             let e = d
-                .axes
-                .iter()
-                .find(|x| x.axis.label() == "z1")
+                .active
+                .as_ref()
+                .and_then(|a| a.axes.iter().find(|x| x.axis.label() == "z1"))
                 .map(|x| x.fit.bias_current.value)
                 .unwrap_or(f64::NAN);
             worst = worst.max((e / 0.25 - 1.0).abs());

@@ -52,6 +52,13 @@ pub fn speed_range(from: f64, to: f64, step: f64) -> Result<Vec<f64>, AnalysisEr
 
 /// Modal analysis at each speed (rpm), in parallel.
 ///
+/// ```
+/// let rig = ambfdi::config::load(None)?.rig;
+/// let c = ambfdi::analysis::campbell(&rig, &[0.0, 1500.0, 3000.0], false)?;
+/// assert_eq!(c.points.len(), 3);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 /// # Errors
 /// The first [`AnalysisError`] of any speed.
 pub fn campbell(

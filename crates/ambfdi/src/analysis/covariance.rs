@@ -92,6 +92,17 @@ fn balanced_residual(
 
 /// Stationary correlations of a stable closed loop under an excitation.
 ///
+/// ```
+/// let rig = ambfdi::config::load(None)?.rig;
+/// let cl = rig.closed_loop()?;
+/// let c = ambfdi::analysis::covariance(&cl, &rig.excitation)?;
+/// let z1 = cl.state_index("z1").unwrap();
+/// println!("R(z1,z1) = {:e} m^2", c.p[(z1, z1)]);
+/// // The residual of the solve relative to the noise input, in the balanced coordinates it used.
+/// assert!(c.lyapunov_residual_balanced < 1e-8, "{}", c.lyapunov_residual_balanced);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 /// # Errors
 /// [`AnalysisError::ClosedLoop`] for an unstable loop (naming the eigenvalue), or a linear-algebra failure.
 pub fn covariance(cl: &ClosedLoop, excitation: &Excitation) -> Result<Covariance, AnalysisError> {

@@ -84,6 +84,15 @@ pub struct ModalResult {
 ///
 /// # Errors
 /// [`AnalysisError::Eigen`] when the eigen-solver fails.
+///
+/// ```
+/// use ambfdi::analysis::{ModalSettings, modal_analysis};
+/// let rig = ambfdi::config::load(None)?.rig;
+/// let m = modal_analysis(&rig.closed_loop()?, &ModalSettings::default())?;
+/// assert_eq!(m.n_states, 56);
+/// assert!(m.modes.iter().all(|x| x.damping_ratio > 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn modal_analysis(
     cl: &ClosedLoop,
     settings: &ModalSettings,

@@ -64,6 +64,15 @@ pub struct RigConfig {
 
 /// Parse rig-file text.
 ///
+/// ```
+/// let text = ambfdi::config::DEFAULT_RIG.replace("speed_rpm = 3000.0", "speed_rpm = 2500.0");
+/// let cfg = ambfdi::config::parse(&text, "my-rig.toml")?;
+/// assert!((cfg.rig.speed_rpm() - 2500.0).abs() < 1e-9);
+/// let err = ambfdi::config::parse("[material]\ndensty = 7850.0\n", "bad.toml").unwrap_err();
+/// assert!(err.to_string().contains("bad.toml, line 2"), "{err}");
+/// # Ok::<(), ambfdi::config::ConfigError>(())
+/// ```
+///
 /// # Errors
 /// [`ConfigError::Parse`] with the line and table for syntax errors, wrong types and unknown keys;
 /// [`ConfigError::Invalid`] for bad values.

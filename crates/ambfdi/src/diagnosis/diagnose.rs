@@ -23,6 +23,21 @@ pub const SATURATED_FRACTION: f64 = 0.01;
 
 /// Diagnose a record's evidence with a detector.
 ///
+/// ```
+/// use ambfdi::diagnosis::{RecordSettings, Status, diagnose, simulate_evidence, train_detector};
+/// let cfg = ambfdi::config::load(None)?;
+/// let mut settings = ambfdi::config::detector_settings(&cfg)?;
+/// settings.training.samples = 60;
+/// settings.training.candidates = 1;
+/// let detector = train_detector(&cfg.rig, &settings, &|_| {})?;
+/// let healthy = simulate_evidence(&detector, &cfg.rig, &RecordSettings::default())?;
+/// let d = diagnose(&detector, &healthy)?;
+/// assert_eq!(d.status, Status::Healthy);
+/// // The paper's networks cannot see bias-current faults, and the diagnosis says so.
+/// assert!(d.blind_spots.iter().any(|b| b.kind == ambfdi::fault::FaultKind::BiasCurrent));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 /// # Errors
 /// [`DiagnosisError::Data`] when the evidence lacks what the detector's networks read (no whole
 /// window, a missing correlation).

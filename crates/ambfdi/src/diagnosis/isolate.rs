@@ -116,3 +116,132 @@ fn combos<'a>(items: &[&'a SignatureEntry], size: usize, f: &mut dyn FnMut(&[&'a
     }
     rec(items, size, 0, &mut Vec::new(), f);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bearing::AxisId;
+    use crate::fault::{FaultKind, Location};
+    use crate::simulation::View;
+
+    fn entry(kind: FaultKind, loc: Location, strong: &[&str], possible: &[&str]) -> SignatureEntry {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        SignatureEntry {
+            kind,
+            location: loc,
+            test_fault: String::new(),
+            stable: true,
+            msd: BTreeMap::new(),
+            responds: names(possible),
+            strong: names(strong),
+            possible: names(possible),
+        }
+    }
+
+    fn axis(s: &str) -> Location {
+        Location::Axis(AxisId::parse(s).unwrap())
+    }
+
+    /// Sensor faults move their controller network strongly and the mechanical one possibly; a
+    /// stiffness fault of element 1 moves both mechanical networks; bias current moves nothing.
+    fn table() -> SignatureTable {
+        SignatureTable {
+            view: View::True,
+            entries: vec![
+                entry(FaultKind::SensorGain, axis("z1"), &["A1c"], &["A1c", "A1"]),
+                entry(FaultKind::SensorGain, axis("z4"), &["A4c"], &["A4c", "A4"]),
+                entry(
+                    FaultKind::ShaftStiffness,
+                    Location::Element(0),
+                    &["A1", "A4"],
+                    &["A1", "A4"],
+                ),
+                entry(
+                    FaultKind::ShaftStiffness,
+                    Location::Element(2),
+                    &["A4"],
+                    &["A4"],
+                ),
+                entry(FaultKind::BiasCurrent, axis("z1"), &[], &[]),
+            ],
+        }
+    }
+
+    fn values(over: &[&str]) -> (BTreeMap<String, f64>, BTreeMap<String, f64>) {
+        let mut msd = BTreeMap::new();
+        let mut th = BTreeMap::new();
+        for n in ["A1", "A4", "A1c", "A4c"] {
+            msd.insert(n.to_string(), if over.contains(&n) { 5.0 } else { 0.1 });
+            th.insert(n.to_string(), 1.0);
+        }
+        (msd, th)
+    }
+
+    fn keys(iso: &Isolation) -> Vec<Vec<String>> {
+        iso.explanations
+            .iter()
+            .map(|e| e.iter().map(|f| f.key()).collect())
+            .collect()
+    }
+
+    #[test]
+    fn nothing_exceeded_explains_nothing() {
+        let (m, t) = values(&[]);
+        let iso = isolate(&m, &t, &table(), 2);
+        assert!(iso.exceeded.is_empty() && iso.explanations.is_empty());
+        assert_eq!(iso.strength, None);
+    }
+
+    #[test]
+    fn one_controller_network_is_one_sensor_fault() {
+        let (m, t) = values(&["A1c", "A1"]);
+        let iso = isolate(&m, &t, &table(), 2);
+        assert_eq!(keys(&iso), vec![vec!["sensor-gain:z1".to_string()]]);
+        assert_eq!(iso.exceeded.len(), 2);
+        assert!((iso.strength.unwrap() - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn two_controller_networks_are_two_simultaneous_sensor_faults() {
+        let (m, t) = values(&["A1c", "A4c"]);
+        let iso = isolate(&m, &t, &table(), 2);
+        assert_eq!(
+            keys(&iso),
+            vec![vec![
+                "sensor-gain:z1".to_string(),
+                "sensor-gain:z4".to_string()
+            ]]
+        );
+        // With at most one fault, nothing explains it.
+        assert!(isolate(&m, &t, &table(), 1).explanations.is_empty());
+    }
+
+    #[test]
+    fn a_pattern_two_candidates_explain_is_ambiguous() {
+        let (m, t) = values(&["A4"]);
+        let iso = isolate(&m, &t, &table(), 2);
+        assert_eq!(keys(&iso), vec![vec!["shaft-stiffness:3".to_string()]]);
+        let (m, t) = values(&["A1", "A4"]);
+        let iso = isolate(&m, &t, &table(), 2);
+        assert_eq!(iso.explanations.len(), 1, "{:?}", keys(&iso));
+        assert_eq!(keys(&iso)[0], vec!["shaft-stiffness:1".to_string()]);
+        let mut amb = table();
+        amb.entries.push(entry(
+            FaultKind::ShaftStiffness,
+            Location::Element(1),
+            &["A1", "A4"],
+            &["A1", "A4"],
+        ));
+        let iso = isolate(&m, &t, &amb, 2);
+        assert_eq!(iso.explanations.len(), 2, "{:?}", keys(&iso));
+    }
+
+    #[test]
+    fn a_pattern_no_candidate_gives_is_not_isolable() {
+        let (m, t) = values(&["A4c", "A1"]);
+        let mut only_z1 = table();
+        only_z1.entries.retain(|e| e.location == axis("z1"));
+        let iso = isolate(&m, &t, &only_z1, 2);
+        assert!(!iso.exceeded.is_empty() && iso.explanations.is_empty());
+    }
+}

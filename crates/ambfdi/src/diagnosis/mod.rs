@@ -33,7 +33,8 @@ pub use outcome::{Diagnosis, RecordSummary};
 pub use passive::{PassiveEvidence, passive, t975};
 pub use record::{RecordSettings, simulate_evidence, simulate_windows, simulate_windows_with};
 pub use signature::{
-    SignatureEntry, SignatureTable, analytic_msd, analytic_values, candidate_faults,
+    POSSIBLE, STRONG, SignatureEntry, SignatureTable, TEST_AMPLIFIER_GAIN, TEST_BIAS_CURRENT,
+    TEST_SENSOR_GAIN, TEST_SHAFT_STIFFNESS, analytic_msd, analytic_values, candidate_faults,
     signature_table,
 };
 pub use train::{DetectorSettings, Stage, train_detector};

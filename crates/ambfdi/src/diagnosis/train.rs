@@ -50,6 +50,19 @@ pub enum Stage {
 
 /// Train a detector for a rig.
 ///
+/// ```
+/// let cfg = ambfdi::config::load(None)?;
+/// let mut settings = ambfdi::config::detector_settings(&cfg)?;
+/// settings.training.samples = 60;
+/// settings.training.candidates = 1;
+/// let detector = ambfdi::diagnosis::train_detector(&cfg.rig, &settings, &|_| {})?;
+/// assert_eq!(detector.networks.len(), 8); // A1, A4, A1c, A4c and their y twins
+/// let text = detector.to_json();
+/// let back = ambfdi::diagnosis::Detector::from_json(&text)?;
+/// assert_eq!(back.to_json(), text);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 /// # Errors
 /// An unstable rig, a bad network definition, or a failed training step.
 pub fn train_detector(

@@ -136,6 +136,29 @@ impl Record {
     /// Read a CSV record (`t,<channels>`) for a detector: the channels its networks and test-signal
     /// rows read, windowed at its calibration window (or `options.window_s`).
     ///
+    /// ```
+    /// use ambfdi::diagnosis::{Status, diagnose, train_detector};
+    /// use ambfdi::record::{CsvWriter, ReadOptions, Record};
+    /// use ambfdi::simulation::{RunOptions, SimulationPlan, View, run};
+    /// let cfg = ambfdi::config::load(None)?;
+    /// let mut settings = ambfdi::config::detector_settings(&cfg)?;
+    /// settings.training.samples = 60;
+    /// settings.training.candidates = 1;
+    /// let detector = train_detector(&cfg.rig, &settings, &|_| {})?;
+    /// // Write 8 s of the healthy machine as a CSV file, then read it back for the detector.
+    /// let path = std::env::temp_dir().join(format!("ambfdi-doc-{}.csv", std::process::id()));
+    /// let labels = detector.channels();
+    /// let plan = SimulationPlan::new(&cfg.rig.closed_loop()?, &cfg.rig.excitation, &labels, View::True, 1e4)?;
+    /// let mut csv = CsvWriter::create(&path, &labels)?;
+    /// run(&plan, RunOptions { seed: 3, n_samples: 80_000, stationary_start: true }, &mut csv, &mut |_| {})?;
+    /// csv.finish()?;
+    /// let record = Record::read(&path, &detector, &ReadOptions::default())?;
+    /// assert_eq!(record.evidence.windows.rows.len(), 2);
+    /// assert_eq!(diagnose(&detector, &record)?.status, Status::Healthy);
+    /// # std::fs::remove_file(&path)?;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
     /// # Errors
     /// [`RecordError`] naming the file: unreadable, malformed, a missing channel, another sample
     /// rate than the detector's, or too short for one window.
