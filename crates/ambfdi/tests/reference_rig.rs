@@ -78,11 +78,11 @@ fn weak_controller_is_unstable_and_named() {
 fn state_labels_follow_method_md() {
     let rig = parse(DEFAULT_RIG, "default").unwrap().rig;
     let cl = rig.closed_loop().unwrap();
-    assert_eq!(cl.state_labels[0], "y1");
-    assert_eq!(cl.state_labels[8], "z1");
-    assert_eq!(cl.state_labels[16 + 8], "dz1");
-    assert_eq!(cl.state_labels[32], "xc1_y1");
-    assert_eq!(cl.state_labels[38], "xc1_y4");
-    assert_eq!(cl.state_labels[44 + 2], "xc3_z1");
-    assert_eq!(cl.state_labels[55], "xc6_z4");
+    assert_eq!(cl.state_labels()[0], "y1");
+    assert_eq!(cl.state_labels()[8], "z1");
+    assert_eq!(cl.state_labels()[16 + 8], "dz1");
+    assert_eq!(cl.state_labels()[32], "xc1_y1");
+    assert_eq!(cl.state_labels()[38], "xc1_y4");
+    assert_eq!(cl.state_labels()[44 + 2], "xc3_z1");
+    assert_eq!(cl.state_labels()[55], "xc6_z4");
 }

@@ -46,16 +46,16 @@ fn noise_free_simulation_equals_harmonic_solution() {
     let plan = SimulationPlan::new(&cl, &exc, &labels, View::True, 10000.0).unwrap();
     let d = &plan.discretisation;
     let s = &d.balancing.scale;
-    let x = unbalance_response(&cl, &exc.unbalances, cl.speed).unwrap();
+    let x = unbalance_response(&cl, &exc.unbalances, cl.speed()).unwrap();
     let x_b = DVector::from_fn(x.len(), |i, _| x[i] / s[i]);
-    let f = unbalance_forces(rig.rotor.dofs(), &exc.unbalances, cl.speed);
-    let bf = cl.b.map(|v| Complex::new(v, 0.0)) * f;
+    let f = unbalance_forces(rig.rotor.dofs(), &exc.unbalances, cl.speed());
+    let bf = cl.b().map(|v| Complex::new(v, 0.0)) * f;
     let f_b = DVector::from_fn(bf.len(), |i, _| bf[i] / s[i]);
     let mut dense = DenseStepper::with_exosystem(
         &d.a_b,
         plan.h,
         &f_b,
-        cl.speed,
+        cl.speed(),
         &x_b,
         &DMatrix::zeros(cl.n_states(), 0),
         &plan.c_b,
@@ -68,7 +68,7 @@ fn noise_free_simulation_equals_harmonic_solution() {
     for k in 0..10_000u64 {
         dense.output(&mut y);
         let t = k as f64 * plan.h;
-        let e = Complex::from_polar(1.0, cl.speed * t);
+        let e = Complex::from_polar(1.0, cl.speed() * t);
         for ch in 0..nch {
             let want = (plan.harmonic[ch] * e).re;
             worst = worst.max((y[ch] - want).abs() / amp[ch]);
@@ -91,7 +91,7 @@ fn noise_free_simulation_equals_harmonic_solution() {
     )
     .unwrap();
     for (k, row) in sink.y.iter().enumerate() {
-        let e = Complex::from_polar(1.0, cl.speed * k as f64 * plan.h);
+        let e = Complex::from_polar(1.0, cl.speed() * k as f64 * plan.h);
         for ch in 0..nch {
             let want = (plan.harmonic[ch] * e).re;
             assert!(

@@ -43,7 +43,7 @@ fn pinned_pinned_first_three_within_0_1_percent() {
         })
     });
     let cl = ClosedLoop::build(&rotor, &bearings, 0.0).unwrap();
-    let f = per_plane(&undamped_frequencies(&cl.m, &cl.k).unwrap());
+    let f = per_plane(&undamped_frequencies(cl.m(), cl.k()).unwrap());
     for (i, got) in f.iter().take(3).enumerate() {
         let k = (i + 1) as f64;
         let want = (k * std::f64::consts::PI / L).powi(2) * sqrt_ei_over_rho_a()

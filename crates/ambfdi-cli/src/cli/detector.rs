@@ -156,11 +156,11 @@ pub fn equations_cmd(a: EquationsArgs) -> Result<()> {
                 .map(|e| {
                     json!({
                         "name": e.name,
-                        "row": cl.state_labels[e.entry.0],
-                        "column": cl.state_labels[e.entry.1],
+                        "row": cl.state_labels()[e.entry.0],
+                        "column": cl.state_labels()[e.entry.1],
                         "terms": e.terms.iter().map(|t| json!({
                             "coefficient": t.coefficient,
-                            "term": quantity_label(t.quantity, &cl.state_labels, &cl.dof_labels),
+                            "term": quantity_label(t.quantity, cl.state_labels(), cl.dof_labels()),
                             "status": t.status,
                         })).collect::<Vec<_>>(),
                     })
@@ -183,7 +183,9 @@ pub fn equations_cmd(a: EquationsArgs) -> Result<()> {
         for e in eqs.all() {
             println!(
                 "\n  {} (entry ({}, {})):",
-                e.name, cl.state_labels[e.entry.0], cl.state_labels[e.entry.1]
+                e.name,
+                cl.state_labels()[e.entry.0],
+                cl.state_labels()[e.entry.1]
             );
             for t in &e.terms {
                 let tag = match t.status {
@@ -194,7 +196,7 @@ pub fn equations_cmd(a: EquationsArgs) -> Result<()> {
                 println!(
                     "    {:>+15.6e}  {:<24} {}",
                     t.coefficient,
-                    quantity_label(t.quantity, &cl.state_labels, &cl.dof_labels),
+                    quantity_label(t.quantity, cl.state_labels(), cl.dof_labels()),
                     tag
                 );
             }

@@ -57,14 +57,14 @@ pub fn model(a: ModelArgs) -> Result<()> {
     if let Some(path) = &a.export {
         let v = json!({
             "speed_rpm": ambfdi::rig::rad_s_to_rpm(speed),
-            "dof_labels": cl.dof_labels,
-            "state_labels": cl.state_labels,
-            "M": rows(&cl.m),
-            "C": rows(&cl.c),
-            "K": rows(&cl.k),
-            "G": rows(&cl.g),
-            "A": rows(&cl.a),
-            "B": rows(&cl.b),
+            "dof_labels": cl.dof_labels(),
+            "state_labels": cl.state_labels(),
+            "M": rows(cl.m()),
+            "C": rows(cl.c()),
+            "K": rows(cl.k()),
+            "G": rows(cl.g()),
+            "A": rows(cl.a()),
+            "B": rows(cl.b()),
         });
         write_atomic(path, json_text(&v).as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;

@@ -52,7 +52,7 @@ pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
             "P_harmonic": rows(&c.p_harmonic),
             "lyapunov_residual": c.lyapunov_residual,
             "lyapunov_residual_balanced": c.lyapunov_residual_balanced,
-            "A": rows(&cl.a),
+            "A": rows(cl.a()),
             "Q": rows(&c.q),
         });
         print!("{}", json_text(&v));
@@ -89,7 +89,7 @@ pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
 pub fn channel_labels(spec: Option<&str>, cl: &ambfdi::closed_loop::ClosedLoop) -> Vec<String> {
     match spec {
         None => default_channel_labels(cl),
-        Some("all") => cl.state_labels.clone(),
+        Some("all") => cl.state_labels().to_vec(),
         Some(list) => list
             .split(',')
             .map(|s| s.trim().to_string())
@@ -141,7 +141,7 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     };
     let mut labels = channel_labels(a.channels.as_deref(), &cl);
     if let (Some(d), None) = (&design, a.channels.as_deref()) {
-        for ax in &cl.axes {
+        for ax in cl.axes() {
             labels.push(format!("u_{}", ax.id));
             labels.push(format!("i_{}", ax.id));
         }

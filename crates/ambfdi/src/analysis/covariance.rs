@@ -39,10 +39,10 @@ pub struct Covariance {
 /// `Q = B W_f B^T` for white noise of intensity `w` on every translational DOF.
 pub fn noise_input(cl: &ClosedLoop, w: f64) -> DMatrix<f64> {
     let map = DofMap {
-        n_nodes: cl.n_dof / 4,
+        n_nodes: cl.n_dof() / 4,
     };
     let wf = force_intensity(map, w);
-    &cl.b * wf * cl.b.transpose()
+    cl.b() * wf * cl.b().transpose()
 }
 
 /// A Lyapunov solver for a closed loop (the Schur form is reused across noise levels).
@@ -50,7 +50,7 @@ pub fn noise_input(cl: &ClosedLoop, w: f64) -> DMatrix<f64> {
 /// # Errors
 /// [`AnalysisError::Linalg`] if the Schur decomposition fails or the loop has `lambda_i + lambda_j = 0`.
 pub fn lyapunov_solver(cl: &ClosedLoop) -> Result<LyapunovSolver, AnalysisError> {
-    LyapunovSolver::new_balanced(&cl.a).map_err(|e| AnalysisError::Linalg(e.to_string()))
+    LyapunovSolver::new_balanced(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))
 }
 
 /// The noise covariance for unit intensity `W = 1 N^2 s` (P_noise scales linearly with W).
@@ -79,7 +79,7 @@ fn balanced_residual(
         return f64::NAN;
     };
     let (Ok(ab), Ok(pb), Ok(qb)) = (
-        d.to_balanced_square(&cl.a),
+        d.to_balanced_square(cl.a()),
         d.to_balanced_sym(p),
         d.to_balanced_sym(q),
     ) else {
@@ -100,10 +100,10 @@ pub fn covariance(cl: &ClosedLoop, excitation: &Excitation) -> Result<Covariance
     let (p1, res, res_b) = unit_noise_covariance(cl, &solver)?;
     let w = excitation.noise.intensity();
     let p_noise = &p1 * w;
-    let x = unbalance_response(cl, &excitation.unbalances, cl.speed)?;
+    let x = unbalance_response(cl, &excitation.unbalances, cl.speed())?;
     let p_harmonic = harmonic_correlation(&x);
     Ok(Covariance {
-        state_labels: cl.state_labels.clone(),
+        state_labels: cl.state_labels().to_vec(),
         p: &p_noise + &p_harmonic,
         p_noise,
         p_harmonic,
@@ -111,7 +111,7 @@ pub fn covariance(cl: &ClosedLoop, excitation: &Excitation) -> Result<Covariance
         lyapunov_residual_balanced: res_b,
         q: noise_input(cl, w),
         x_harmonic: x,
-        omega: cl.speed,
+        omega: cl.speed(),
         noise_intensity: w,
     })
 }
@@ -128,7 +128,7 @@ impl Covariance {
                 "lag tau = {tau} s must be >= 0"
             )));
         }
-        let phi = crate::linalg::expm_balanced(&(&cl.a * tau))
+        let phi = crate::linalg::expm_balanced(&(cl.a() * tau))
             .map_err(|e| AnalysisError::Linalg(e.to_string()))?;
         let noise = &self.p_noise * phi.transpose();
         let rot = Complex::from_polar(1.0, -self.omega * tau);

@@ -21,7 +21,7 @@ pub fn harmonic_state(
     forces: &DVector<Complex<f64>>,
     omega: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
-    let (ab, bal) = balance(&cl.a).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
     harmonic_state_balanced(&ab, &bal, cl, forces, omega)
 }
 
@@ -38,19 +38,19 @@ pub fn harmonic_state_balanced(
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
     crate::linalg::sequential();
     let n = ab.nrows();
-    if forces.len() != cl.n_dof {
+    if forces.len() != cl.n_dof() {
         return Err(AnalysisError::Settings(format!(
             "force vector has {} entries, the rotor has {} DOF",
             forces.len(),
-            cl.n_dof
+            cl.n_dof()
         )));
     }
     // B F, then D^-1 (B F).
     let mut rhs = DVector::from_element(n, Complex::new(0.0, 0.0));
     for i in 0..n {
         let mut s = Complex::new(0.0, 0.0);
-        for j in 0..cl.n_dof {
-            let b = cl.b[(i, j)];
+        for j in 0..cl.n_dof() {
+            let b = cl.b()[(i, j)];
             if b != 0.0 {
                 s += forces[j] * b;
             }
@@ -88,7 +88,7 @@ pub fn unbalance_response(
     omega: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
     let map = DofMap {
-        n_nodes: cl.n_dof / 4,
+        n_nodes: cl.n_dof() / 4,
     };
     harmonic_state(cl, &unbalance_forces(map, unbalances, omega), omega)
 }

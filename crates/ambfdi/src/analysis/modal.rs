@@ -88,9 +88,9 @@ pub fn modal_analysis(
     cl: &ClosedLoop,
     settings: &ModalSettings,
 ) -> Result<ModalResult, AnalysisError> {
-    let evd = crate::linalg::eigen(&cl.a, true).map_err(AnalysisError::Eigen)?;
+    let evd = crate::linalg::eigen(cl.a(), true).map_err(AnalysisError::Eigen)?;
     let map = DofMap {
-        n_nodes: cl.n_dof / 4,
+        n_nodes: cl.n_dof() / 4,
     };
     let stability = Stability::from_eigenvalues(&evd.values);
     let mut eigenvalues: Vec<[f64; 2]> = evd.values.iter().map(|v| [v.re, v.im]).collect();
@@ -105,11 +105,11 @@ pub fn modal_analysis(
     picked.sort_by(|a, b| a.0.im.total_cmp(&b.0.im));
     let mut modes = modes_from_pairs(&picked, map, settings.shapes);
     for (md, (_, v)) in modes.iter_mut().zip(picked.iter()) {
-        md.mechanical_fraction = mechanical_share(v, &evd.scale, 2 * cl.n_dof);
+        md.mechanical_fraction = mechanical_share(v, &evd.scale, 2 * cl.n_dof());
     }
     Ok(ModalResult {
-        speed_rpm: rad_s_to_rpm(cl.speed),
-        n_dof: cl.n_dof,
+        speed_rpm: rad_s_to_rpm(cl.speed()),
+        n_dof: cl.n_dof(),
         n_states: cl.n_states(),
         stable: stability.stable,
         max_real_part: stability.max_real_part,

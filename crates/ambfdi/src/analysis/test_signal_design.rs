@@ -61,7 +61,7 @@ fn command_response(
     let ax = cl.axis(b).ok_or_else(|| {
         AnalysisError::Settings(format!("injection: `{b}` is not an AMB axis of this rig"))
     })?;
-    let mut f = DVector::from_element(cl.n_dof, Complex::new(0.0, 0.0));
+    let mut f = DVector::from_element(cl.n_dof(), Complex::new(0.0, 0.0));
     f[ax.dof] = zoh_factor(omega, h) * ax.force_per_command();
     harmonic_state_balanced(ab, bal, cl, &f, omega)
 }
@@ -80,8 +80,8 @@ pub fn design_injection(
         .validate()
         .map_err(|e| AnalysisError::Settings(e.to_string()))?;
     let h = 1.0 / rate_hz;
-    let (ab, bal) = balance(&cl.a).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
-    let speed_hz = cl.speed / (2.0 * PI);
+    let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    let speed_hz = cl.speed() / (2.0 * PI);
     let n_axes = settings.axes.len();
     let dof = |a: AxisId| -> Result<usize, AnalysisError> {
         cl.axis(a).map(|x| x.dof).ok_or_else(|| {
@@ -150,7 +150,7 @@ pub fn design_injection(
             }
         }
     }
-    let x_unb = unbalance_response(cl, &excitation.unbalances, cl.speed)?;
+    let x_unb = unbalance_response(cl, &excitation.unbalances, cl.speed())?;
     let mut signals = Vec::new();
     let mut unbalance_rms = Vec::new();
     let mut added_rms = Vec::new();
@@ -236,7 +236,7 @@ pub fn injection_correlation(
     if signals.is_empty() {
         return Ok(p);
     }
-    let (ab, bal) = balance(&cl.a).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
     let mut bins: Vec<usize> = signals
         .iter()
         .flat_map(|s| s.bins.iter().copied())

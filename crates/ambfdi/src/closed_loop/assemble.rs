@@ -32,37 +32,23 @@ impl AmbAxis {
     }
 }
 
-/// The closed-loop model at one speed.
+/// The closed-loop model at one speed: the second-order [`LoopStructure`] and the state space
+/// built from it (private, so that A, B and `M^{-1}` always match the structure).
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    /// Spin speed (rad/s).
-    pub speed: f64,
-    /// Number of mechanical DOF n.
-    pub n_dof: usize,
-    /// Mass matrix.
-    pub m: DMatrix<f64>,
-    /// Damping: structural plus linear bearings.
-    pub c: DMatrix<f64>,
-    /// Stiffness: shaft plus linear bearings minus kz at AMB axes.
-    pub k: DMatrix<f64>,
-    /// Gyroscopic matrix at this speed.
-    pub g: DMatrix<f64>,
+    /// M, C, K, G, the labels and the AMB axes.
+    structure: LoopStructure,
     /// State matrix.
-    pub a: DMatrix<f64>,
+    a: DMatrix<f64>,
     /// Input matrix from the n generalised forces to x'.
-    pub b: DMatrix<f64>,
+    b: DMatrix<f64>,
     /// `M^{-1}`.
-    pub m_inv: DMatrix<f64>,
-    /// Labels of q.
-    pub dof_labels: Vec<String>,
-    /// Labels of x (`y1`, `dz1`, `xc3_z1`, ...).
-    pub state_labels: Vec<String>,
-    /// AMB axes in state order (all y axes by node, then all z axes by node).
-    pub axes: Vec<AmbAxis>,
+    m_inv: DMatrix<f64>,
 }
 
 /// The closed loop's second-order structure, without the state-space matrices (no `M^{-1}`):
-/// what large models need for shift-invert eigen-solves.
+/// what large models need for shift-invert eigen-solves, and what [`ClosedLoop`] builds its state
+/// space from.
 #[derive(Debug, Clone)]
 pub struct LoopStructure {
     /// Spin speed (rad/s).
@@ -79,9 +65,9 @@ pub struct LoopStructure {
     pub g: DMatrix<f64>,
     /// Labels of q.
     pub dof_labels: Vec<String>,
-    /// Labels of x.
+    /// Labels of x (`y1`, `dz1`, `xc3_z1`, ...).
     pub state_labels: Vec<String>,
-    /// AMB axes in state order.
+    /// AMB axes in state order (all y axes by node, then all z axes by node).
     pub axes: Vec<AmbAxis>,
 }
 
@@ -188,6 +174,16 @@ impl LoopStructure {
     pub fn k_effective(&self) -> DMatrix<f64> {
         fold_feed_through(&self.k, &self.axes)
     }
+
+    /// Index of a state by label.
+    pub fn state_index(&self, label: &str) -> Option<usize> {
+        self.state_labels.iter().position(|l| l == label)
+    }
+
+    /// The axis with a given id.
+    pub fn axis(&self, id: AxisId) -> Option<&AmbAxis> {
+        self.axes.iter().find(|a| a.id == id)
+    }
 }
 
 /// `K - sum over axes of ki kp Dc ks` at each AMB DOF: the stiffness the state matrix's
@@ -253,48 +249,106 @@ impl ClosedLoop {
         let mut b = DMatrix::zeros(ns, n);
         b.view_mut((n, 0), (n, n)).copy_from(&m_inv);
         Ok(ClosedLoop {
-            speed: s.speed,
-            n_dof: n,
-            m: s.m,
-            c: s.c,
-            k: s.k,
-            g: s.g,
+            structure: s,
             a,
             b,
             m_inv,
-            dof_labels: s.dof_labels,
-            state_labels: s.state_labels,
-            axes: s.axes,
         })
+    }
+
+    /// The second-order structure the state space was built from.
+    pub fn structure(&self) -> &LoopStructure {
+        &self.structure
+    }
+
+    /// Spin speed (rad/s).
+    pub fn speed(&self) -> f64 {
+        self.structure.speed
+    }
+
+    /// Number of mechanical DOF n.
+    pub fn n_dof(&self) -> usize {
+        self.structure.n_dof
+    }
+
+    /// Mass matrix.
+    pub fn m(&self) -> &DMatrix<f64> {
+        &self.structure.m
+    }
+
+    /// Damping: structural plus linear bearings.
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.structure.c
+    }
+
+    /// Stiffness: shaft plus linear bearings minus kz at AMB axes.
+    pub fn k(&self) -> &DMatrix<f64> {
+        &self.structure.k
+    }
+
+    /// Gyroscopic matrix at this speed.
+    pub fn g(&self) -> &DMatrix<f64> {
+        &self.structure.g
+    }
+
+    /// State matrix.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+
+    /// Input matrix from the n generalised forces to x'.
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+
+    /// `M^{-1}`.
+    pub fn m_inv(&self) -> &DMatrix<f64> {
+        &self.m_inv
+    }
+
+    /// Labels of q.
+    pub fn dof_labels(&self) -> &[String] {
+        &self.structure.dof_labels
+    }
+
+    /// Labels of x (`y1`, `dz1`, `xc3_z1`, ...).
+    pub fn state_labels(&self) -> &[String] {
+        &self.structure.state_labels
+    }
+
+    /// AMB axes in state order (all y axes by node, then all z axes by node).
+    pub fn axes(&self) -> &[AmbAxis] {
+        &self.structure.axes
     }
 
     /// Number of states.
     pub fn n_states(&self) -> usize {
-        self.a.nrows()
+        self.structure.n_states()
     }
 
     /// The stiffness with the controllers' feed-through `ki kp Dc ks` folded in.
     pub fn k_effective(&self) -> DMatrix<f64> {
-        fold_feed_through(&self.k, &self.axes)
+        self.structure.k_effective()
     }
 
     /// Index of a state by label.
     pub fn state_index(&self, label: &str) -> Option<usize> {
-        self.state_labels.iter().position(|l| l == label)
+        self.structure.state_index(label)
     }
 
     /// The axis with a given id.
     pub fn axis(&self, id: AxisId) -> Option<&AmbAxis> {
-        self.axes.iter().find(|a| a.id == id)
+        self.structure.axis(id)
     }
 
     /// Input vector of a signal added to the amplifier command of an axis: `i = kp (u + d)`
     /// gives the force `ki kp d` at the axis DOF.
     pub fn command_input(&self, axis: &AmbAxis) -> DVector<f64> {
+        let n = self.n_dof();
         let mut col = DVector::zeros(self.n_states());
         let f = axis.force_per_command();
-        for r in 0..self.n_dof {
-            col[self.n_dof + r] = self.m_inv[(r, axis.dof)] * f;
+        for r in 0..n {
+            col[n + r] = self.m_inv[(r, axis.dof)] * f;
         }
         col
     }

@@ -52,7 +52,7 @@ impl ClosedLoop {
     /// # Errors
     /// [`ClosedLoopError::Eigen`] if the eigen-solver fails.
     pub fn eigenvalues(&self) -> Result<Vec<Complex<f64>>, ClosedLoopError> {
-        crate::linalg::eigen(&self.a, false)
+        crate::linalg::eigen(self.a(), false)
             .map(|e| e.values)
             .map_err(ClosedLoopError::Eigen)
     }
@@ -75,7 +75,7 @@ impl ClosedLoop {
             return Ok(s);
         }
         Err(ClosedLoopError::Unstable {
-            speed_rpm: self.speed * 30.0 / std::f64::consts::PI,
+            speed_rpm: self.speed() * 30.0 / std::f64::consts::PI,
             re: s.worst[0],
             im: s.worst[1],
             hz: s.worst[1] / (2.0 * std::f64::consts::PI),

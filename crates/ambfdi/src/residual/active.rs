@@ -58,24 +58,24 @@ impl LineModel {
     /// # Errors
     /// [`ResidualError::Spec`] when the dynamic stiffness is singular at a line.
     pub fn new(cl: &ClosedLoop, omega: &[f64], h: f64) -> Result<Self, ResidualError> {
-        let n = cl.n_dof;
-        let mut k0 = cl.k.clone();
-        for ax in &cl.axes {
+        let n = cl.n_dof();
+        let mut k0 = cl.k().clone();
+        for ax in cl.axes() {
             k0[(ax.dof, ax.dof)] += ax.params.kz();
         }
-        let na = cl.axes.len();
+        let na = cl.axes().len();
         let mut d_bb = Vec::new();
         let mut ctrl = Vec::new();
         let mut zoh = Vec::new();
         for &w in omega {
             let dyn_st = DMatrix::from_fn(n, n, |i, j| {
                 Complex::new(
-                    k0[(i, j)] - w * w * cl.m[(i, j)],
-                    w * (cl.c[(i, j)] + cl.g[(i, j)]),
+                    k0[(i, j)] - w * w * cl.m()[(i, j)],
+                    w * (cl.c()[(i, j)] + cl.g()[(i, j)]),
                 )
             });
             let rhs = DMatrix::from_fn(n, na, |i, j| {
-                if i == cl.axes[j].dof {
+                if i == cl.axes()[j].dof {
                     Complex::new(1.0, 0.0)
                 } else {
                     Complex::new(0.0, 0.0)
@@ -86,13 +86,13 @@ impl LineModel {
                     "the rotor's dynamic stiffness is singular at {w} rad/s"
                 ))
             })?;
-            let hbb = DMatrix::from_fn(na, na, |i, j| x[(cl.axes[i].dof, j)]);
+            let hbb = DMatrix::from_fn(na, na, |i, j| x[(cl.axes()[i].dof, j)]);
             let dbb = hbb.try_inverse().ok_or_else(|| {
                 ResidualError::Spec(format!("the reduced compliance is singular at {w} rad/s"))
             })?;
             d_bb.push((0..na * na).map(|k| pair(dbb[(k / na, k % na)])).collect());
             ctrl.push(
-                cl.axes
+                cl.axes()
                     .iter()
                     .map(|ax| pair(ax.controller.eval(Complex::new(0.0, w)).unwrap_or_default()))
                     .collect(),
@@ -100,17 +100,17 @@ impl LineModel {
             zoh.push(pair(crate::analysis::zoh_factor(w, h)));
         }
         Ok(LineModel {
-            axes: cl.axes.iter().map(|a| a.id).collect(),
+            axes: cl.axes().iter().map(|a| a.id).collect(),
             omega: omega.to_vec(),
             d_bb,
             controller: ctrl,
             zoh,
-            kz: cl.axes.iter().map(|a| a.params.kz()).collect(),
-            g: cl.axes.iter().map(|a| a.force_per_command()).collect(),
-            ki: cl.axes.iter().map(|a| a.params.ki()).collect(),
-            ks: cl.axes.iter().map(|a| a.params.sensor_gain).collect(),
-            ib: cl.axes.iter().map(|a| a.params.bias_current).collect(),
-            kp: cl.axes.iter().map(|a| a.params.amplifier_gain).collect(),
+            kz: cl.axes().iter().map(|a| a.params.kz()).collect(),
+            g: cl.axes().iter().map(|a| a.force_per_command()).collect(),
+            ki: cl.axes().iter().map(|a| a.params.ki()).collect(),
+            ks: cl.axes().iter().map(|a| a.params.sensor_gain).collect(),
+            ib: cl.axes().iter().map(|a| a.params.bias_current).collect(),
+            kp: cl.axes().iter().map(|a| a.params.amplifier_gain).collect(),
         })
     }
 
@@ -616,7 +616,7 @@ pub fn predicted_spectra(
     sensor_view: bool,
 ) -> Result<AxisSpectra, ResidualError> {
     let (ab, bal) =
-        crate::linalg::balance(&cl.a).map_err(|e| ResidualError::Spec(e.to_string()))?;
+        crate::linalg::balance(cl.a()).map_err(|e| ResidualError::Spec(e.to_string()))?;
     let na = model.axes.len();
     let nl = model.omega.len();
     let mut x = vec![vec![Complex::new(0.0, 0.0); nl]; na];
@@ -632,7 +632,7 @@ pub fn predicted_spectra(
             let ax = cl
                 .axis(*axis)
                 .ok_or_else(|| ResidualError::Spec(format!("`{axis}` is not an AMB axis")))?;
-            let mut f = DVector::from_element(cl.n_dof, Complex::new(0.0, 0.0));
+            let mut f = DVector::from_element(cl.n_dof(), Complex::new(0.0, 0.0));
             f[ax.dof] = c(model.zoh[l]) * d[l] * ax.force_per_command();
             state += crate::analysis::harmonic_state_balanced(&ab, &bal, cl, &f, w)?;
         }

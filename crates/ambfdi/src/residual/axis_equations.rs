@@ -38,7 +38,7 @@ impl AxisEquations {
         let form = DescriptorForm::new(cl);
         let mask = measured.mask(cl);
         let q = ax.dof;
-        let dq = cl.n_dof + ax.dof;
+        let dq = cl.n_dof() + ax.dof;
         let mechanical = derive(
             &form,
             dq,

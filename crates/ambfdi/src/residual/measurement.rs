@@ -17,7 +17,7 @@ impl MeasurementSet {
     /// Table 1's R(z3, z4) implies).
     pub fn default_for(cl: &ClosedLoop, extra: &[String]) -> Self {
         let mut labels = Vec::new();
-        for ax in &cl.axes {
+        for ax in cl.axes() {
             labels.push(ax.id.label());
             labels.push(format!("d{}", ax.id.label()));
         }
@@ -26,7 +26,7 @@ impl MeasurementSet {
                 labels.push(e.clone());
             }
         }
-        for ax in &cl.axes {
+        for ax in cl.axes() {
             for s in ax.controller.state_labels() {
                 labels.push(format!("{s}_{}", ax.id.label()));
             }
@@ -36,7 +36,7 @@ impl MeasurementSet {
 
     /// A boolean mask over the closed loop's states.
     pub fn mask(&self, cl: &ClosedLoop) -> Vec<bool> {
-        cl.state_labels
+        cl.state_labels()
             .iter()
             .map(|l| self.labels.contains(l))
             .collect()

@@ -103,7 +103,7 @@ pub fn paper_name(axis: AxisId, controller: bool) -> String {
 pub fn paper_networks(eqs: &AxisEquations, cl: &ClosedLoop) -> Vec<NetworkSpec> {
     let q = eqs.axis.label();
     let out = CorrRef::new(&q, &q);
-    let label = |i: usize| cl.state_labels[i].clone();
+    let label = |i: usize| cl.state_labels()[i].clone();
     // Mechanical row: measured, non-vanishing correlation terms.
     let mut mech: Vec<CorrRef> = Vec::new();
     let mut neighbours = Vec::new();

@@ -26,17 +26,17 @@ pub struct DescriptorForm {
 impl DescriptorForm {
     /// Build from a closed loop's physical matrices.
     pub fn new(cl: &ClosedLoop) -> Self {
-        let n = cl.n_dof;
+        let n = cl.n_dof();
         let ns = cl.n_states();
         let mut e = DMatrix::identity(ns, ns);
-        e.view_mut((n, n), (n, n)).copy_from(&cl.m);
+        e.view_mut((n, n), (n, n)).copy_from(cl.m());
         let mut a = DMatrix::zeros(ns, ns);
         for i in 0..n {
             a[(i, n + i)] = 1.0;
         }
         a.view_mut((n, 0), (n, n)).copy_from(&(-cl.k_effective()));
-        a.view_mut((n, n), (n, n)).copy_from(&(-(&cl.c + &cl.g)));
-        for ax in &cl.axes {
+        a.view_mut((n, n), (n, n)).copy_from(&(-(cl.c() + cl.g())));
+        for ax in cl.axes() {
             let o = ax.state_offset;
             let order = ax.controller.order();
             for k in 0..order {
@@ -55,7 +55,7 @@ impl DescriptorForm {
             a,
             b,
             n_dof: n,
-            labels: cl.state_labels.clone(),
+            labels: cl.state_labels().to_vec(),
         }
     }
 

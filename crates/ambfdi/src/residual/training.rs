@@ -251,7 +251,7 @@ pub fn analytic_correlations(
     signals: &[TestSignal],
 ) -> Result<(DMatrix<f64>, nalgebra::DVector<nalgebra::Complex<f64>>), ResidualError> {
     cl.require_stable()?;
-    let x = unbalance_response(cl, unbalances, cl.speed)?;
+    let x = unbalance_response(cl, unbalances, cl.speed())?;
     let mut p = harmonic_correlation(&x);
     if !signals.is_empty() {
         p += crate::analysis::injection_correlation(cl, signals)?;
@@ -318,11 +318,11 @@ pub fn correlation_set(
     unbalances: &[Unbalance],
 ) -> CorrelationSet {
     let map = crate::rotor::DofMap {
-        n_nodes: cl.n_dof / 4,
+        n_nodes: cl.n_dof() / 4,
     };
-    let f = crate::excitation::unbalance_forces(map, unbalances, cl.speed);
+    let f = crate::excitation::unbalance_forces(map, unbalances, cl.speed());
     let x = &cov.x_harmonic;
-    let s = DMatrix::from_fn(cl.n_dof, cl.n_states(), |m, l| {
+    let s = DMatrix::from_fn(cl.n_dof(), cl.n_states(), |m, l| {
         0.5 * (f[m] * x[l].conj()).re
     });
     CorrelationSet {

@@ -55,17 +55,17 @@ pub struct Channel {
 /// The default channels: y and z at every node, the velocities of the bearing axes, and every
 /// controller state (what the default detector reads, and a little more).
 pub fn default_channel_labels(cl: &ClosedLoop) -> Vec<String> {
-    let n_nodes = cl.n_dof / 4;
+    let n_nodes = cl.n_dof() / 4;
     let mut v = Vec::new();
     for kind in [DofKind::Y, DofKind::Z] {
         for node in 0..n_nodes {
             v.push(format!("{}{}", kind.prefix(), node + 1));
         }
     }
-    for ax in &cl.axes {
+    for ax in cl.axes() {
         v.push(format!("d{}", ax.id.label()));
     }
-    for ax in &cl.axes {
+    for ax in cl.axes() {
         for s in ax.controller.state_labels() {
             v.push(format!("{s}_{}", ax.id.label()));
         }
@@ -134,7 +134,7 @@ pub fn build_channels_injected(
         {
             let current = label.starts_with("i_");
             let ax = cl
-                .axes
+                .axes()
                 .iter()
                 .find(|a| a.id.label() == axis)
                 .ok_or_else(|| {
@@ -164,22 +164,22 @@ pub fn build_channels_injected(
             let i = cl.state_index(label).ok_or_else(|| {
                 SimulationError::Channel(format!(
                     "`{label}` is not a state of this rig (e.g. {}, {}, {})",
-                    cl.state_labels[0],
-                    cl.state_labels[cl.n_dof],
-                    cl.state_labels.last().map(String::as_str).unwrap_or("")
+                    cl.state_labels()[0],
+                    cl.state_labels()[cl.n_dof()],
+                    cl.state_labels().last().map(String::as_str).unwrap_or("")
                 ))
             })?;
             let mut gain = 1.0;
             if view == View::Sensor {
                 // Displacement and velocity of a sensed axis carry the actual/nominal sensor gain.
-                let dof = if i < cl.n_dof {
+                let dof = if i < cl.n_dof() {
                     Some(i)
-                } else if i < 2 * cl.n_dof {
-                    Some(i - cl.n_dof)
+                } else if i < 2 * cl.n_dof() {
+                    Some(i - cl.n_dof())
                 } else {
                     None
                 };
-                if let Some(ax) = dof.and_then(|d| cl.axes.iter().find(|a| a.dof == d)) {
+                if let Some(ax) = dof.and_then(|d| cl.axes().iter().find(|a| a.dof == d)) {
                     gain = ax.params.sensor_gain / ax.nominal.sensor_gain;
                 }
             }

@@ -128,7 +128,7 @@ impl SimulationPlan {
         let channels = build_channels_injected(cl, labels, view, &injected)?;
         let w = excitation.noise.intensity();
         let q = noise_input(cl, w);
-        let disc = Discretisation::new(&cl.a, &q, h)?;
+        let disc = Discretisation::new(cl.a(), &q, h)?;
         let basis = ModalBasis::new(&disc.a_b)?;
         let d = &disc.balancing.scale;
         let mut c_b = DMatrix::zeros(channels.len(), n);
@@ -160,7 +160,7 @@ impl SimulationPlan {
         } else {
             1.0
         };
-        let x = unbalance_response(cl, &excitation.unbalances, cl.speed)?;
+        let x = unbalance_response(cl, &excitation.unbalances, cl.speed())?;
         let harmonic = channels
             .iter()
             .map(|ch| ch.weights.iter().map(|&(i, wgt)| x[i] * wgt).sum())
@@ -214,7 +214,7 @@ impl SimulationPlan {
             qd_factor_b,
             c_b,
             harmonic,
-            omega: cl.speed,
+            omega: cl.speed(),
             info,
             signals: signals.to_vec(),
             gamma_b,
