@@ -15,7 +15,7 @@ use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
 use ambfdi::record::{CsvWriter, metadata_path, read_csv, read_csv_header, write_atomic};
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
-    FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
+    ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
     default_channel_labels, run,
 };
 
@@ -142,11 +142,11 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let mut labels = channel_labels(a.channels.as_deref(), &cl);
     if let (Some(d), None) = (&design, a.channels.as_deref()) {
         for ax in cl.axes() {
-            labels.push(format!("u_{}", ax.id));
-            labels.push(format!("i_{}", ax.id));
+            labels.push(ChannelKind::Command.label(ax.id));
+            labels.push(ChannelKind::CoilCurrent.label(ax.id));
         }
         for s in &d.signals {
-            labels.push(format!("d_{}", s.axis));
+            labels.push(ChannelKind::TestSignal.label(s.axis));
         }
     }
     let signals = design

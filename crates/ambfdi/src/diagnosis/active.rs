@@ -21,7 +21,7 @@ use crate::residual::active::{
     predicted_spectra,
 };
 use crate::rig::Rig;
-use crate::simulation::{RunOptions, SimulationPlan, View, run};
+use crate::simulation::{ChannelKind, RunOptions, SimulationPlan, View, run};
 
 /// Decision settings of active diagnosis.
 ///
@@ -147,7 +147,7 @@ impl ActiveDetector {
     pub fn required_channels(&self) -> Vec<String> {
         self.channels()
             .into_iter()
-            .filter(|c| !c.starts_with("i_"))
+            .filter(|c| ChannelKind::of(c) != Some(ChannelKind::CoilCurrent))
             .collect()
     }
 

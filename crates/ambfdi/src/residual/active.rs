@@ -15,6 +15,7 @@ use super::ResidualError;
 use crate::bearing::AxisId;
 use crate::closed_loop::ClosedLoop;
 use crate::correlation::LineSpectra;
+use crate::simulation::ChannelKind;
 
 /// The nominal model at the lines.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -138,9 +139,14 @@ pub struct AxisSpectra {
 /// of every AMB axis, `d_<axis>` of the injected ones.
 pub fn active_channels(model: &LineModel, injected: &[AxisId]) -> Vec<String> {
     let mut v: Vec<String> = model.axes.iter().map(|a| a.label()).collect();
-    v.extend(model.axes.iter().map(|a| format!("u_{a}")));
-    v.extend(model.axes.iter().map(|a| format!("i_{a}")));
-    v.extend(injected.iter().map(|a| format!("d_{a}")));
+    v.extend(model.axes.iter().map(|&a| ChannelKind::Command.label(a)));
+    v.extend(
+        model
+            .axes
+            .iter()
+            .map(|&a| ChannelKind::CoilCurrent.label(a)),
+    );
+    v.extend(injected.iter().map(|&a| ChannelKind::TestSignal.label(a)));
     v
 }
 
@@ -162,17 +168,17 @@ impl AxisSpectra {
         let ui: Vec<usize> = model
             .axes
             .iter()
-            .map(|a| ch(&format!("u_{a}")))
+            .map(|&a| ch(&ChannelKind::Command.label(a)))
             .collect::<Result<_, _>>()?;
         let di: Vec<Option<usize>> = model
             .axes
             .iter()
-            .map(|a| s.channel(&format!("d_{a}")))
+            .map(|&a| s.channel(&ChannelKind::TestSignal.label(a)))
             .collect();
         let ii: Option<Vec<usize>> = model
             .axes
             .iter()
-            .map(|a| s.channel(&format!("i_{a}")))
+            .map(|&a| s.channel(&ChannelKind::CoilCurrent.label(a)))
             .collect();
         let nl = model.omega.len();
         let (mut x, mut cmd, mut u, mut dd) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());

@@ -4,8 +4,57 @@
 use serde::{Deserialize, Serialize};
 
 use super::SimulationError;
+use crate::bearing::AxisId;
 use crate::closed_loop::ClosedLoop;
 use crate::rotor::DofKind;
+
+/// The channels of an AMB axis that are not states: the one place their labels (`u_z1`, `i_z1`,
+/// `d_z1`) are written and read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ChannelKind {
+    /// `u_<axis>`: the amplifier command, the controller output (V).
+    Command,
+    /// `i_<axis>`: the coil-current perturbation `kp (u + d)` (A).
+    CoilCurrent,
+    /// `d_<axis>`: the test signal injected into the amplifier command (V).
+    TestSignal,
+}
+
+impl ChannelKind {
+    /// All kinds.
+    pub const ALL: [ChannelKind; 3] = [
+        ChannelKind::Command,
+        ChannelKind::CoilCurrent,
+        ChannelKind::TestSignal,
+    ];
+
+    /// The label's prefix: `u_`, `i_` or `d_`.
+    pub fn prefix(self) -> &'static str {
+        match self {
+            ChannelKind::Command => "u_",
+            ChannelKind::CoilCurrent => "i_",
+            ChannelKind::TestSignal => "d_",
+        }
+    }
+
+    /// The channel's label for an axis, e.g. `u_z1`.
+    pub fn label(self, axis: AxisId) -> String {
+        format!("{}{axis}", self.prefix())
+    }
+
+    /// Split a label into its kind and the axis part after the prefix (`u_z1` -> `(Command,
+    /// "z1")`), whether or not that part names an axis; `None` for a label of no kind (a state).
+    pub fn parse(label: &str) -> Option<(ChannelKind, &str)> {
+        ChannelKind::ALL
+            .into_iter()
+            .find_map(|k| label.strip_prefix(k.prefix()).map(|axis| (k, axis)))
+    }
+
+    /// The kind of a label, if it has one.
+    pub fn of(label: &str) -> Option<ChannelKind> {
+        ChannelKind::parse(label).map(|(k, _)| k)
+    }
+}
 
 /// What the measured displacement of a bearing axis is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -93,7 +142,7 @@ pub fn build_channels_injected(
     cl: &ClosedLoop,
     labels: &[String],
     view: View,
-    injected: &[crate::bearing::AxisId],
+    injected: &[AxisId],
 ) -> Result<Vec<Channel>, SimulationError> {
     let mut out: Vec<Channel> = Vec::new();
     for label in labels {
@@ -102,94 +151,141 @@ pub fn build_channels_injected(
                 "channel `{label}` is listed twice"
             )));
         }
-        if let Some(axis) = label.strip_prefix("d_") {
-            let idx = injected
-                .iter()
-                .position(|a| a.label() == axis)
-                .ok_or_else(|| {
-                    SimulationError::Channel(format!(
-                        "`{label}`: no test signal is injected into `{axis}` (injected: {})",
-                        if injected.is_empty() {
-                            "none".to_string()
-                        } else {
-                            injected
-                                .iter()
-                                .map(|a| a.label())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        }
-                    ))
-                })?;
-            out.push(Channel {
-                label: label.clone(),
-                weights: vec![],
-                injected: Some((idx, 1.0)),
-            });
-            continue;
-        }
-        let mut injected_part = None;
-        let weights = if let Some(axis) = label
-            .strip_prefix("u_")
-            .or_else(|| label.strip_prefix("i_"))
-        {
-            let current = label.starts_with("i_");
-            let ax = cl
-                .axes()
-                .iter()
-                .find(|a| a.id.label() == axis)
-                .ok_or_else(|| {
-                    SimulationError::Channel(format!("`{label}`: no AMB axis `{axis}`"))
-                })?;
-            let mut w: Vec<(usize, f64)> = ax
-                .controller
-                .c
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| **c != 0.0)
-                .map(|(k, c)| (ax.state_offset + k, *c))
-                .collect();
-            if ax.controller.d != 0.0 {
-                w.push((ax.dof, ax.controller.d * ax.params.sensor_gain));
-            }
-            if current {
-                let kp = ax.params.amplifier_gain;
-                w.iter_mut().for_each(|(_, v)| *v *= kp);
-                injected_part = injected
-                    .iter()
-                    .position(|a| a.label() == axis)
-                    .map(|i| (i, kp));
-            }
-            w
-        } else {
-            let i = cl.state_index(label).ok_or_else(|| {
-                SimulationError::Channel(format!(
-                    "`{label}` is not a state of this rig (e.g. {}, {}, {})",
-                    cl.state_labels()[0],
-                    cl.state_labels()[cl.n_dof()],
-                    cl.state_labels().last().map(String::as_str).unwrap_or("")
-                ))
-            })?;
-            let mut gain = 1.0;
-            if view == View::Sensor {
-                // Displacement and velocity of a sensed axis carry the actual/nominal sensor gain.
-                let dof = if i < cl.n_dof() {
-                    Some(i)
-                } else if i < 2 * cl.n_dof() {
-                    Some(i - cl.n_dof())
-                } else {
-                    None
-                };
-                if let Some(ax) = dof.and_then(|d| cl.axes().iter().find(|a| a.dof == d)) {
-                    gain = ax.params.sensor_gain / ax.nominal.sensor_gain;
-                }
-            }
-            vec![(i, gain)]
+        let channel = match ChannelKind::parse(label) {
+            Some((ChannelKind::TestSignal, axis)) => test_signal_channel(label, axis, injected)?,
+            Some((kind, axis)) => command_channel(cl, label, kind, axis, injected)?,
+            None => state_channel(cl, label, view)?,
         };
-        out.push(Channel {
-            label: label.clone(),
-            weights,
-            injected: injected_part,
-        });
+        out.push(channel);
     }
     Ok(out)
+}
+
+/// `d_<axis>`: the injected test signal itself (gain 1).
+fn test_signal_channel(
+    label: &str,
+    axis: &str,
+    injected: &[AxisId],
+) -> Result<Channel, SimulationError> {
+    let idx = injected
+        .iter()
+        .position(|a| a.label() == axis)
+        .ok_or_else(|| {
+            SimulationError::Channel(format!(
+                "`{label}`: no test signal is injected into `{axis}` (injected: {})",
+                if injected.is_empty() {
+                    "none".to_string()
+                } else {
+                    injected
+                        .iter()
+                        .map(|a| a.label())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            ))
+        })?;
+    Ok(Channel {
+        label: label.to_string(),
+        weights: vec![],
+        injected: Some((idx, 1.0)),
+    })
+}
+
+/// `u_<axis>` (the controller output `Cc xc + Dc ks x`) or `i_<axis>` (`kp` times it, plus
+/// `kp d` when a test signal is injected into the axis).
+fn command_channel(
+    cl: &ClosedLoop,
+    label: &str,
+    kind: ChannelKind,
+    axis: &str,
+    injected: &[AxisId],
+) -> Result<Channel, SimulationError> {
+    let ax = cl
+        .axes()
+        .iter()
+        .find(|a| a.id.label() == axis)
+        .ok_or_else(|| SimulationError::Channel(format!("`{label}`: no AMB axis `{axis}`")))?;
+    let mut weights: Vec<(usize, f64)> = ax
+        .controller
+        .c
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c != 0.0)
+        .map(|(k, c)| (ax.state_offset + k, *c))
+        .collect();
+    if ax.controller.d != 0.0 {
+        weights.push((ax.dof, ax.controller.d * ax.params.sensor_gain));
+    }
+    let mut injected_part = None;
+    if kind == ChannelKind::CoilCurrent {
+        let kp = ax.params.amplifier_gain;
+        weights.iter_mut().for_each(|(_, v)| *v *= kp);
+        injected_part = injected
+            .iter()
+            .position(|a| a.label() == axis)
+            .map(|i| (i, kp));
+    }
+    Ok(Channel {
+        label: label.to_string(),
+        weights,
+        injected: injected_part,
+    })
+}
+
+/// A state, in the sensor view scaled by the actual/nominal sensor gain where it is the
+/// displacement or velocity of a sensed axis.
+fn state_channel(cl: &ClosedLoop, label: &str, view: View) -> Result<Channel, SimulationError> {
+    let i = cl.state_index(label).ok_or_else(|| {
+        SimulationError::Channel(format!(
+            "`{label}` is not a state of this rig (e.g. {}, {}, {})",
+            cl.state_labels()[0],
+            cl.state_labels()[cl.n_dof()],
+            cl.state_labels().last().map(String::as_str).unwrap_or("")
+        ))
+    })?;
+    let mut gain = 1.0;
+    if view == View::Sensor {
+        // Displacement and velocity of a sensed axis carry the actual/nominal sensor gain.
+        let dof = if i < cl.n_dof() {
+            Some(i)
+        } else if i < 2 * cl.n_dof() {
+            Some(i - cl.n_dof())
+        } else {
+            None
+        };
+        if let Some(ax) = dof.and_then(|d| cl.axes().iter().find(|a| a.dof == d)) {
+            gain = ax.params.sensor_gain / ax.nominal.sensor_gain;
+        }
+    }
+    Ok(Channel {
+        label: label.to_string(),
+        weights: vec![(i, gain)],
+        injected: None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn channel_labels_round_trip() {
+        let z1 = AxisId::parse("z1").unwrap();
+        for (kind, label) in [
+            (ChannelKind::Command, "u_z1"),
+            (ChannelKind::CoilCurrent, "i_z1"),
+            (ChannelKind::TestSignal, "d_z1"),
+        ] {
+            assert_eq!(kind.label(z1), label);
+            assert_eq!(ChannelKind::parse(label), Some((kind, "z1")));
+            assert_eq!(ChannelKind::of(label), Some(kind));
+        }
+        assert_eq!(
+            ChannelKind::parse("u_x9"),
+            Some((ChannelKind::Command, "x9"))
+        );
+        for state in ["z1", "dz1", "xc3_z1"] {
+            assert_eq!(ChannelKind::parse(state), None);
+        }
+    }
 }

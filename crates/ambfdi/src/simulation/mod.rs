@@ -9,7 +9,7 @@ mod plan;
 mod run;
 mod stepper;
 
-pub use channels::{Channel, View, build_channels, default_channel_labels};
+pub use channels::{Channel, ChannelKind, View, build_channels, default_channel_labels};
 pub use dense::DenseStepper;
 pub use discretise::{Discretisation, psd_factor};
 pub use modal::ModalBasis;
