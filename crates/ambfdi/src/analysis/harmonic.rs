@@ -15,7 +15,8 @@ use crate::rotor::DofMap;
 /// balanced system: `(j w I - A_b) X_b = D^-1 B F`, `X = D X_b`.
 ///
 /// # Errors
-/// [`AnalysisError::Linalg`] when `j omega` is an eigenvalue of A (resonance of an undamped system).
+/// [`AnalysisError::SingularAtFrequency`] when `j omega` is an eigenvalue of A (resonance of an
+/// undamped system).
 pub fn harmonic_state(
     cl: &ClosedLoop,
     forces: &DVector<Complex<f64>>,
@@ -71,9 +72,7 @@ pub fn harmonic_state_balanced(
     lu.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
     let out = DVector::from_fn(n, |i, _| x[(i, 0)] * bal.scale[i]);
     if out.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
-        return Err(AnalysisError::Linalg(format!(
-            "(j Omega I - A) is singular at Omega = {omega} rad/s"
-        )));
+        return Err(AnalysisError::SingularAtFrequency { omega });
     }
     Ok(out)
 }
@@ -115,7 +114,7 @@ pub struct UnbalanceSweep {
 /// Unbalance response versus speed at the named states (in parallel over speeds).
 ///
 /// # Errors
-/// An unknown label, or any failure of [`unbalance_response`].
+/// [`AnalysisError::NoSuchState`] for an unknown label, or any failure of [`unbalance_response`].
 pub fn unbalance_sweep(
     rig: &crate::rig::Rig,
     labels: &[String],
@@ -131,7 +130,7 @@ pub fn unbalance_sweep(
                 .iter()
                 .map(|l| {
                     cl.state_index(l)
-                        .ok_or_else(|| AnalysisError::Settings(format!("no state `{l}`")))
+                        .ok_or_else(|| AnalysisError::NoSuchState(l.clone()))
                 })
                 .collect();
             let idx = idx?;

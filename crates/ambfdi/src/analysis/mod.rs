@@ -23,7 +23,9 @@ pub use test_signal_design::{
     InjectionDesign, design_injection, injection_correlation, zoh_factor,
 };
 
+use crate::bearing::AxisId;
 use crate::closed_loop::ClosedLoopError;
+use crate::excitation::ExcitationError;
 
 /// Errors of an analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -40,4 +42,22 @@ pub enum AnalysisError {
     /// Bad settings.
     #[error("{0}")]
     Settings(String),
+    /// Bad excitation or injection settings.
+    #[error(transparent)]
+    Excitation(#[from] ExcitationError),
+    /// A test signal asked for on an axis that is not an AMB axis.
+    #[error("injection: `{0}` is not an AMB axis of this rig")]
+    NotAnAmbAxis(AxisId),
+    /// A state label the loop does not have.
+    #[error("no state `{0}`")]
+    NoSuchState(String),
+    /// The mass matrix is not positive definite.
+    #[error("eigen-decomposition failed: mass matrix is not positive definite")]
+    SingularMass,
+    /// `j Omega I - A` is singular: Omega is an eigenvalue of the loop on the imaginary axis.
+    #[error("linear algebra: (j Omega I - A) is singular at Omega = {omega} rad/s")]
+    SingularAtFrequency {
+        /// The frequency (rad/s).
+        omega: f64,
+    },
 }

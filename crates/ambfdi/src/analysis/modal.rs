@@ -234,12 +234,9 @@ fn mode_shape(v: &DVector<Complex<f64>>, map: DofMap) -> ModeShape {
 /// Undamped natural frequencies (Hz, ascending) of `K v = w^2 M v`, M symmetric positive definite.
 ///
 /// # Errors
-/// [`AnalysisError::Eigen`] when M is not positive definite.
+/// [`AnalysisError::SingularMass`] when M is not positive definite.
 pub fn undamped_frequencies(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Vec<f64>, AnalysisError> {
-    let chol = m
-        .clone()
-        .cholesky()
-        .ok_or_else(|| AnalysisError::Eigen("mass matrix is not positive definite".into()))?;
+    let chol = m.clone().cholesky().ok_or(AnalysisError::SingularMass)?;
     let l = chol.l();
     let linv = l
         .clone()

@@ -58,9 +58,7 @@ fn command_response(
     omega: f64,
     h: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
-    let ax = cl.axis(b).ok_or_else(|| {
-        AnalysisError::Settings(format!("injection: `{b}` is not an AMB axis of this rig"))
-    })?;
+    let ax = cl.axis(b).ok_or(AnalysisError::NotAnAmbAxis(b))?;
     let mut f = DVector::from_element(cl.n_dof(), Complex::new(0.0, 0.0));
     f[ax.dof] = zoh_factor(omega, h) * ax.force_per_command();
     harmonic_state_balanced(ab, bal, cl, &f, omega)
@@ -69,31 +67,28 @@ fn command_response(
 /// Design the test signals for a stable closed loop under its excitation.
 ///
 /// # Errors
-/// Bad settings, an axis that is not an AMB axis, or a failed solve.
+/// Bad settings ([`AnalysisError::Excitation`]), an axis that is not an AMB axis
+/// ([`AnalysisError::NotAnAmbAxis`]), or a failed solve.
 pub fn design_injection(
     cl: &ClosedLoop,
     excitation: &Excitation,
     settings: &InjectionSettings,
     rate_hz: f64,
 ) -> Result<InjectionDesign, AnalysisError> {
-    settings
-        .validate()
-        .map_err(|e| AnalysisError::Settings(e.to_string()))?;
+    settings.validate()?;
     let h = 1.0 / rate_hz;
     let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
     let speed_hz = cl.speed() / (2.0 * PI);
     let n_axes = settings.axes.len();
     let dof = |a: AxisId| -> Result<usize, AnalysisError> {
-        cl.axis(a).map(|x| x.dof).ok_or_else(|| {
-            AnalysisError::Settings(format!("injection: `{a}` is not an AMB axis of this rig"))
-        })
+        cl.axis(a)
+            .map(|x| x.dof)
+            .ok_or(AnalysisError::NotAnAmbAxis(a))
     };
     // Waveforms before scaling.
     let mut raw: Vec<(AxisId, Vec<f64>, Vec<usize>)> = Vec::new();
     let period = match settings.signal {
-        SignalKind::Multisine | SignalKind::Noise => settings
-            .period_samples(rate_hz)
-            .map_err(|e| AnalysisError::Settings(e.to_string()))?,
+        SignalKind::Multisine | SignalKind::Noise => settings.period_samples(rate_hz)?,
         SignalKind::Prbs => {
             let hold = ((rate_hz / (2.0 * settings.max_hz)).round() as usize).max(1);
             let want = rate_hz / settings.spacing_hz / hold as f64;
@@ -139,8 +134,7 @@ pub fn design_injection(
             SignalKind::Prbs => {
                 let hold = ((rate_hz / (2.0 * settings.max_hz)).round() as usize).max(1);
                 let bits = ((period / hold) + 1).trailing_zeros();
-                let w = prbs(bits, hold, settings.seed.wrapping_add(i as u64 * 37))
-                    .map_err(|e| AnalysisError::Settings(e.to_string()))?;
+                let w = prbs(bits, hold, settings.seed.wrapping_add(i as u64 * 37))?;
                 let max_m = (settings.max_hz * period as f64 / rate_hz).floor() as usize;
                 let run = speed_hz * period as f64 / rate_hz;
                 let bins = (1..=max_m)
@@ -197,9 +191,7 @@ pub fn design_injection(
             }
         }
         for (i, s) in signals.iter().enumerate() {
-            let ax = cl
-                .axis(s.axis)
-                .ok_or_else(|| AnalysisError::Settings("axis".into()))?;
+            let ax = cl.axis(s.axis).ok_or(AnalysisError::NotAnAmbAxis(s.axis))?;
             total_x[i] += x[ax.dof].norm_sqr() / 2.0;
             let u: Complex<f64> = (0..ax.controller.order())
                 .map(|k| x[ax.state_offset + k] * ax.controller.c[k])

@@ -34,7 +34,7 @@ pub enum ClosedLoopError {
     Eigen(String),
     /// The loop is unstable.
     #[error(
-        "the closed loop is unstable at {speed_rpm} rpm: eigenvalue {re:.6e} {im:+.6e}j ({hz:.2} Hz) has a non-negative real part{hint}"
+        "the closed loop is unstable at {speed_rpm} rpm: eigenvalue {re:.6e} {im:+.6e}j ({hz:.2} Hz) has a non-negative real part ({n_unstable} of {n_states} eigenvalues are not in the open left half-plane)"
     )]
     Unstable {
         /// Speed (rpm).
@@ -45,7 +45,9 @@ pub enum ClosedLoopError {
         im: f64,
         /// |Im| in Hz.
         hz: f64,
-        /// A hint (e.g. the number of unstable eigenvalues).
-        hint: String,
+        /// Number of eigenvalues with a real part >= -margin (see [`Stability`]).
+        n_unstable: usize,
+        /// Number of states (eigenvalues).
+        n_states: usize,
     },
 }

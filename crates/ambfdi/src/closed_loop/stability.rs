@@ -79,11 +79,8 @@ impl ClosedLoop {
             re: s.worst[0],
             im: s.worst[1],
             hz: s.worst[1] / (2.0 * std::f64::consts::PI),
-            hint: format!(
-                " ({} of {} eigenvalues are not in the open left half-plane)",
-                s.n_unstable,
-                self.n_states()
-            ),
+            n_unstable: s.n_unstable,
+            n_states: self.n_states(),
         })
     }
 }

@@ -39,10 +39,11 @@ fn non_negative(place: &str, key: &str, v: f64, unit: &str) -> Result<f64, Confi
 
 fn node_index(place: &str, node: i64, n_nodes: usize) -> Result<usize, ConfigError> {
     if node < 1 || node as usize > n_nodes {
-        return Err(invalid(
-            place,
-            format!("node = {node} does not exist: the shaft has nodes 1..={n_nodes}"),
-        ));
+        return Err(ConfigError::NoSuchNode {
+            place: place.to_string(),
+            node,
+            n_nodes,
+        });
     }
     Ok(node as usize - 1)
 }
@@ -50,7 +51,8 @@ fn node_index(place: &str, node: i64, n_nodes: usize) -> Result<usize, ConfigErr
 /// Build the rig of a parsed file.
 ///
 /// # Errors
-/// [`ConfigError::Invalid`] naming the table entry and key.
+/// [`ConfigError::Invalid`] naming the table entry and key; [`ConfigError::NoSuchNode`] for a node
+/// the shaft does not have.
 pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
     let material = file.material.as_ref().ok_or_else(|| {
         invalid(

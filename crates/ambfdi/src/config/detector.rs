@@ -164,7 +164,8 @@ pub fn faults(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
 /// `None` when neither asks for an injection (or the table says `enabled = false`).
 ///
 /// # Errors
-/// [`ConfigError::Invalid`] naming the key.
+/// [`ConfigError::Invalid`] naming the key, [`ConfigError::NotAnAmbAxis`] for an axis without an
+/// AMB, [`ConfigError::UnknownSignalKind`] for a signal kind that does not exist.
 pub fn injection_settings(
     cfg: &RigConfig,
     cli_axes: &[String],
@@ -203,24 +204,18 @@ pub fn injection_settings(
         let a = AxisId::parse(n)
             .ok_or_else(|| invalid(place, format!("axis `{n}` is not an axis such as z1")))?;
         if !amb.contains(&a) {
-            return Err(invalid(
-                place,
-                format!(
-                    "`{n}` is not an AMB axis of this rig (AMB axes: {})",
-                    amb.iter().map(|a| a.label()).collect::<Vec<_>>().join(", ")
-                ),
-            ));
+            return Err(ConfigError::NotAnAmbAxis {
+                place: place.to_string(),
+                axis: a,
+                text: n.clone(),
+                amb_axes: amb,
+            });
         }
         axes.push(a);
     }
     let mut s = InjectionSettings::multisine(axes);
     if let Some(k) = &t.signal {
-        s.signal = SignalKind::parse(k).ok_or_else(|| {
-            invalid(
-                "[injection]",
-                format!("signal = \"{k}\" is not multisine, noise or prbs"),
-            )
-        })?;
+        s.signal = SignalKind::parse(k).ok_or_else(|| ConfigError::UnknownSignalKind(k.clone()))?;
     }
     if let Some(v) = t.level_percent {
         s.level_percent = v;

@@ -11,6 +11,7 @@ pub use schema::RigFile;
 
 use std::path::Path;
 
+use crate::bearing::AxisId;
 use crate::rig::Rig;
 
 /// The embedded default rig (the paper's reference rig, method.md sections 1-5).
@@ -47,6 +48,42 @@ pub enum ConfigError {
         /// What is wrong.
         message: String,
     },
+    /// A node the shaft does not have.
+    #[error("{place}: node = {node} does not exist: the shaft has nodes 1..={n_nodes}")]
+    NoSuchNode {
+        /// Table entry.
+        place: String,
+        /// The 1-based node as given.
+        node: i64,
+        /// Number of nodes of the shaft.
+        n_nodes: usize,
+    },
+    /// An injection axis that is not an AMB axis of the rig.
+    #[error(
+        "{place}: `{text}` is not an AMB axis of this rig (AMB axes: {})",
+        join_axes(amb_axes)
+    )]
+    NotAnAmbAxis {
+        /// `[injection]` or `--inject`.
+        place: String,
+        /// The axis.
+        axis: AxisId,
+        /// The axis as written.
+        text: String,
+        /// The rig's AMB axes.
+        amb_axes: Vec<AxisId>,
+    },
+    /// A test-signal kind that does not exist.
+    #[error("[injection]: signal = \"{0}\" is not multisine, noise or prbs")]
+    UnknownSignalKind(String),
+}
+
+/// `z1, z4`.
+fn join_axes(axes: &[AxisId]) -> String {
+    axes.iter()
+        .map(|a| a.label())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A parsed rig file: the rig and the raw tables that later stages interpret.
@@ -66,7 +103,7 @@ pub struct RigConfig {
 ///
 /// # Errors
 /// [`ConfigError::Parse`] with the line and table for syntax errors, wrong types and unknown keys;
-/// [`ConfigError::Invalid`] for bad values.
+/// [`ConfigError::Invalid`] and [`ConfigError::NoSuchNode`] for bad values.
 pub fn parse(text: &str, source_name: &str) -> Result<RigConfig, ConfigError> {
     let file: RigFile = toml::from_str(text).map_err(|e| {
         let offset = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
@@ -85,6 +122,15 @@ pub fn parse(text: &str, source_name: &str) -> Result<RigConfig, ConfigError> {
         ConfigError::Invalid { place, message } => ConfigError::Invalid {
             place: format!("{source_name}: {place}"),
             message,
+        },
+        ConfigError::NoSuchNode {
+            place,
+            node,
+            n_nodes,
+        } => ConfigError::NoSuchNode {
+            place: format!("{source_name}: {place}"),
+            node,
+            n_nodes,
         },
         other => other,
     })?;

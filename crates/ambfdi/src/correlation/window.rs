@@ -79,7 +79,7 @@ impl WindowedCorrelation {
     /// Pairs by label, e.g. `("xc1_z1", "z1")`.
     ///
     /// # Errors
-    /// [`SimulationError::Channel`] naming a label the stream does not have.
+    /// [`SimulationError::MissingChannel`] naming a label the stream does not have.
     pub fn pairs_by_label(
         labels: &[String],
         wanted: &[(String, String)],
@@ -88,7 +88,7 @@ impl WindowedCorrelation {
             labels
                 .iter()
                 .position(|x| x == l)
-                .ok_or_else(|| SimulationError::Channel(format!("the data have no channel `{l}`")))
+                .ok_or_else(|| SimulationError::MissingChannel(l.to_string()))
         };
         wanted
             .iter()

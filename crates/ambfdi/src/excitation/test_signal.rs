@@ -84,14 +84,15 @@ impl InjectionSettings {
     /// Samples per period at a sample rate.
     ///
     /// # Errors
-    /// [`ExcitationError::Invalid`] when the period is not a whole number of samples.
+    /// [`ExcitationError::PeriodNotWhole`] when the period is not a whole number of samples.
     pub fn period_samples(&self, rate_hz: f64) -> Result<usize, ExcitationError> {
         let n = rate_hz / self.spacing_hz;
         if (n - n.round()).abs() > 1e-9 * n || n.round() < 8.0 {
-            return Err(ExcitationError::Invalid(format!(
-                "injection: spacing_hz = {} Hz at {rate_hz} Hz gives {n} samples per period; it must be a whole number >= 8",
-                self.spacing_hz
-            )));
+            return Err(ExcitationError::PeriodNotWhole {
+                spacing_hz: self.spacing_hz,
+                rate_hz,
+                samples: n,
+            });
         }
         Ok(n.round() as usize)
     }
@@ -99,15 +100,16 @@ impl InjectionSettings {
     /// Check the settings.
     ///
     /// # Errors
+    /// [`ExcitationError::NoInjectionAxis`], [`ExcitationError::DuplicateInjectionAxis`], or
     /// [`ExcitationError::Invalid`] naming the key and value.
     pub fn validate(&self) -> Result<(), ExcitationError> {
         let bad = |m: String| Err(ExcitationError::Invalid(format!("injection: {m}")));
         if self.axes.is_empty() {
-            return bad("no axis to inject into".into());
+            return Err(ExcitationError::NoInjectionAxis);
         }
         for (i, a) in self.axes.iter().enumerate() {
             if self.axes[..i].contains(a) {
-                return bad(format!("axis {a} is listed twice"));
+                return Err(ExcitationError::DuplicateInjectionAxis(*a));
             }
         }
         if !(self.level_percent.is_finite() && self.level_percent > 0.0) {
@@ -237,7 +239,7 @@ pub fn random_phases(n: usize, seed: u64, stream: u64) -> Vec<f64> {
 /// (Fibonacci LFSR with primitive taps), started from a seed-dependent non-zero state.
 ///
 /// # Errors
-/// [`ExcitationError::Invalid`] for an unsupported register length.
+/// [`ExcitationError::PrbsLength`] for an unsupported register length.
 pub fn prbs(bits: u32, hold: usize, seed: u64) -> Result<Vec<f64>, ExcitationError> {
     // Primitive polynomials x^bits + x^tap + 1.
     let tap = match bits {
@@ -247,11 +249,7 @@ pub fn prbs(bits: u32, hold: usize, seed: u64) -> Result<Vec<f64>, ExcitationErr
         9 => 5,
         10 => 7,
         11 => 9,
-        _ => {
-            return Err(ExcitationError::Invalid(format!(
-                "prbs: register length {bits} not supported (5, 6, 7, 9, 10, 11)"
-            )));
-        }
+        _ => return Err(ExcitationError::PrbsLength(bits)),
     };
     let period = (1usize << bits) - 1;
     let mut state: u32 = ((seed as u32) % (period as u32)) + 1;

@@ -29,14 +29,14 @@ impl Unbalance {
     /// Check the unbalance.
     ///
     /// # Errors
-    /// [`ExcitationError::Invalid`] naming the field.
+    /// [`ExcitationError::NoSuchNode`], or [`ExcitationError::Invalid`] naming the field.
     pub fn validate(&self, index: usize, n_nodes: usize) -> Result<(), ExcitationError> {
         if self.node >= n_nodes {
-            return Err(ExcitationError::Invalid(format!(
-                "unbalance {}: node {} does not exist (nodes 1..={n_nodes})",
-                index + 1,
-                self.node + 1
-            )));
+            return Err(ExcitationError::NoSuchNode {
+                index: index + 1,
+                node: self.node + 1,
+                n_nodes,
+            });
         }
         for (name, v) in [("mass", self.mass), ("radius", self.radius)] {
             if !(v.is_finite() && v >= 0.0) {

@@ -30,6 +30,45 @@ pub enum FaultError {
         /// Why.
         reason: String,
     },
+    /// An electrical fault on an axis that is not an AMB axis of the rig.
+    #[error(
+        "fault {fault}: `{axis}` is not an AMB axis of this rig (AMB axes: {})",
+        join(amb_axes)
+    )]
+    NotAnAmbAxis {
+        /// The fault in the grammar.
+        fault: String,
+        /// The axis.
+        axis: AxisId,
+        /// The rig's AMB axes.
+        amb_axes: Vec<AxisId>,
+    },
+    /// A shaft-stiffness fault on an element the rotor does not have.
+    #[error("fault {fault}: element {element} does not exist (elements 1..={n_elements})")]
+    NoSuchElement {
+        /// The fault in the grammar.
+        fault: String,
+        /// 1-based element.
+        element: usize,
+        /// Number of elements.
+        n_elements: usize,
+    },
+    /// An unbalance fault on a node without a disc.
+    #[error("fault {fault}: node {node} carries no disc")]
+    NoDisc {
+        /// The fault in the grammar.
+        fault: String,
+        /// 1-based node.
+        node: usize,
+    },
+}
+
+/// `z1, z4`.
+fn join(axes: &[AxisId]) -> String {
+    axes.iter()
+        .map(|a| a.label())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The kinds of fault.
@@ -139,7 +178,8 @@ impl Fault {
 /// Apply faults to a copy of a rig.
 ///
 /// # Errors
-/// [`FaultError::Invalid`] for a location the rig lacks or a non-physical value.
+/// [`FaultError::NotAnAmbAxis`], [`FaultError::NoSuchElement`] or [`FaultError::NoDisc`] for a
+/// location the rig lacks; [`FaultError::Invalid`] for a non-physical value.
 pub fn apply(rig: &Rig, faults: &[Fault]) -> Result<Rig, FaultError> {
     let mut out = rig.clone();
     for f in faults {
@@ -159,15 +199,10 @@ pub fn apply(rig: &Rig, faults: &[Fault]) -> Result<Rig, FaultError> {
                         Bearing::Magnetic(m) if m.node == axis.node => Some(m),
                         _ => None,
                     })
-                    .ok_or_else(|| {
-                        invalid(format!(
-                            "`{axis}` is not an AMB axis of this rig (AMB axes: {})",
-                            rig.amb_axes()
-                                .iter()
-                                .map(|a| a.label())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ))
+                    .ok_or_else(|| FaultError::NotAnAmbAxis {
+                        fault: f.to_grammar(),
+                        axis,
+                        amb_axes: rig.amb_axes(),
                     })?;
                 let p = mb.axis_mut(axis.direction);
                 match f.kind {
@@ -202,12 +237,15 @@ pub fn apply(rig: &Rig, faults: &[Fault]) -> Result<Rig, FaultError> {
             }
             (FaultKind::ShaftStiffness, Location::Element(e)) => {
                 let n = out.rotor.elements.len();
-                let el = out.rotor.elements.get_mut(e).ok_or_else(|| {
-                    invalid(format!(
-                        "element {} does not exist (elements 1..={n})",
-                        e + 1
-                    ))
-                })?;
+                let el =
+                    out.rotor
+                        .elements
+                        .get_mut(e)
+                        .ok_or_else(|| FaultError::NoSuchElement {
+                            fault: f.to_grammar(),
+                            element: e + 1,
+                            n_elements: n,
+                        })?;
                 if !(f.value.is_finite() && f.value > 0.0) {
                     return Err(invalid(format!(
                         "stiffness factor {} must be finite and positive",
@@ -218,7 +256,10 @@ pub fn apply(rig: &Rig, faults: &[Fault]) -> Result<Rig, FaultError> {
             }
             (FaultKind::Unbalance, Location::Node(node)) => {
                 if !out.rotor.discs.iter().any(|d| d.node == node) {
-                    return Err(invalid(format!("node {} carries no disc", node + 1)));
+                    return Err(FaultError::NoDisc {
+                        fault: f.to_grammar(),
+                        node: node + 1,
+                    });
                 }
                 if !(f.value.is_finite() && f.value >= 0.0 && f.phase.is_finite()) {
                     return Err(invalid(format!(

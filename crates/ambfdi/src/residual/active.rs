@@ -57,7 +57,7 @@ impl LineModel {
     /// Build the model of a nominal closed loop at line frequencies `omega` (rad/s) and sample step h.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] when the dynamic stiffness is singular at a line.
+    /// [`ResidualError::Singular`] when the dynamic stiffness is singular at a line.
     pub fn new(cl: &ClosedLoop, omega: &[f64], h: f64) -> Result<Self, ResidualError> {
         let n = cl.n_dof();
         let mut k0 = cl.k().clone();
@@ -82,14 +82,14 @@ impl LineModel {
                     Complex::new(0.0, 0.0)
                 }
             });
-            let x = dyn_st.lu().solve(&rhs).ok_or_else(|| {
-                ResidualError::Spec(format!(
-                    "the rotor's dynamic stiffness is singular at {w} rad/s"
-                ))
+            let x = dyn_st.lu().solve(&rhs).ok_or(ResidualError::Singular {
+                what: "rotor's dynamic stiffness",
+                omega: w,
             })?;
             let hbb = DMatrix::from_fn(na, na, |i, j| x[(cl.axes()[i].dof, j)]);
-            let dbb = hbb.try_inverse().ok_or_else(|| {
-                ResidualError::Spec(format!("the reduced compliance is singular at {w} rad/s"))
+            let dbb = hbb.try_inverse().ok_or(ResidualError::Singular {
+                what: "reduced compliance",
+                omega: w,
             })?;
             d_bb.push((0..na * na).map(|k| pair(dbb[(k / na, k % na)])).collect());
             ctrl.push(
@@ -154,11 +154,11 @@ impl AxisSpectra {
     /// Arrange line spectra by axis.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] naming a missing channel.
+    /// [`ResidualError::MissingChannel`] naming a missing channel.
     pub fn new(s: &LineSpectra, model: &LineModel) -> Result<Self, ResidualError> {
         let ch = |l: &str| {
             s.channel(l)
-                .ok_or_else(|| ResidualError::Spec(format!("the data lack the channel `{l}`")))
+                .ok_or_else(|| ResidualError::MissingChannel(l.to_string()))
         };
         let xi: Vec<usize> = model
             .axes
@@ -408,7 +408,7 @@ fn wls(y: &[Complex<f64>], a: &[Vec<Complex<f64>>], w: &[f64]) -> (Vec<f64>, Vec
 /// `noise` whitens with given variances (e.g. for model-computed spectra of one period).
 ///
 /// # Errors
-/// [`ResidualError::Settings`] for fewer than 3 periods without given noise.
+/// [`ResidualError::TooFewPeriods`] for fewer than 3 periods without given noise.
 #[allow(clippy::needless_range_loop)] // row indices address several tables at once
 pub fn fit_axes(
     model: &LineModel,
@@ -417,9 +417,7 @@ pub fn fit_axes(
 ) -> Result<Vec<AxisFit>, ResidualError> {
     let np = s.periods();
     if np < 3 && noise.is_none() {
-        return Err(ResidualError::Settings(format!(
-            "active diagnosis needs at least 3 whole periods of the test signal, the record holds {np}"
-        )));
+        return Err(ResidualError::TooFewPeriods { periods: np });
     }
     let own;
     let noise = match noise {
@@ -621,8 +619,7 @@ pub fn predicted_spectra(
     inputs: &[(AxisId, Vec<Complex<f64>>)],
     sensor_view: bool,
 ) -> Result<AxisSpectra, ResidualError> {
-    let (ab, bal) =
-        crate::linalg::balance(cl.a()).map_err(|e| ResidualError::Spec(e.to_string()))?;
+    let (ab, bal) = crate::linalg::balance(cl.a())?;
     let na = model.axes.len();
     let nl = model.omega.len();
     let mut x = vec![vec![Complex::new(0.0, 0.0); nl]; na];
@@ -635,17 +632,13 @@ pub fn predicted_spectra(
             if d[l].norm() == 0.0 {
                 continue;
             }
-            let ax = cl
-                .axis(*axis)
-                .ok_or_else(|| ResidualError::Spec(format!("`{axis}` is not an AMB axis")))?;
+            let ax = cl.axis(*axis).ok_or(ResidualError::NotAnAmbAxis(*axis))?;
             let mut f = DVector::from_element(cl.n_dof(), Complex::new(0.0, 0.0));
             f[ax.dof] = c(model.zoh[l]) * d[l] * ax.force_per_command();
             state += crate::analysis::harmonic_state_balanced(&ab, &bal, cl, &f, w)?;
         }
         for (a, id) in model.axes.iter().enumerate() {
-            let ax = cl
-                .axis(*id)
-                .ok_or_else(|| ResidualError::Spec(format!("`{id}` is not an AMB axis")))?;
+            let ax = cl.axis(*id).ok_or(ResidualError::NotAnAmbAxis(*id))?;
             let gain = if sensor_view {
                 ax.params.sensor_gain / ax.nominal.sensor_gain
             } else {

@@ -26,15 +26,13 @@ impl AxisEquations {
     /// Derive the equations of an axis for a measurement set.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] if the axis is not an AMB axis of the loop.
+    /// [`ResidualError::NotAnAmbAxis`] if the axis is not an AMB axis of the loop.
     pub fn derive(
         cl: &ClosedLoop,
         axis: AxisId,
         measured: &MeasurementSet,
     ) -> Result<Self, ResidualError> {
-        let ax = cl.axis(axis).ok_or_else(|| {
-            ResidualError::Spec(format!("`{axis}` is not an AMB axis of this rig"))
-        })?;
+        let ax = cl.axis(axis).ok_or(ResidualError::NotAnAmbAxis(axis))?;
         let form = DescriptorForm::new(cl);
         let mask = measured.mask(cl);
         let q = ax.dof;

@@ -48,12 +48,14 @@ impl CorrRef {
     /// State indices in a closed loop.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] naming an unknown signal.
+    /// [`ResidualError::UnknownSignal`] naming a signal that is not a state.
     pub fn indices(&self, cl: &ClosedLoop) -> Result<(usize, usize), ResidualError> {
         let f = |l: &str| {
-            cl.state_index(l).ok_or_else(|| {
-                ResidualError::Spec(format!("{self}: `{l}` is not a state of this rig"))
-            })
+            cl.state_index(l)
+                .ok_or_else(|| ResidualError::UnknownSignal {
+                    correlation: self.clone(),
+                    signal: l.to_string(),
+                })
         };
         Ok((f(&self.a)?, f(&self.b)?))
     }

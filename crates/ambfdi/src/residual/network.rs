@@ -47,7 +47,8 @@ impl NetworkSpec {
     /// Check that every correlation is of measured, existing signals and is not identically zero.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] naming the network and the bad correlation.
+    /// [`ResidualError::Spec`] or [`ResidualError::NotMeasured`] naming the network and the bad
+    /// correlation; [`ResidualError::UnknownSignal`] for a signal that is not a state.
     pub fn validate(&self, cl: &ClosedLoop, measured: &[String]) -> Result<(), ResidualError> {
         if self.inputs.is_empty() {
             return Err(ResidualError::Spec(format!(
@@ -60,10 +61,11 @@ impl NetworkSpec {
             let (i, j) = c.indices(cl)?;
             for l in [&c.a, &c.b] {
                 if !measured.contains(l) {
-                    return Err(ResidualError::Spec(format!(
-                        "network {}: {c} uses `{l}`, which is not measured",
-                        self.name
-                    )));
+                    return Err(ResidualError::NotMeasured {
+                        network: self.name.clone(),
+                        correlation: c.clone(),
+                        signal: l.clone(),
+                    });
                 }
             }
             if form.is_derivative_of(i, j) || form.is_derivative_of(j, i) {

@@ -170,7 +170,7 @@ impl TrainingSet {
     /// Inputs and targets of a network.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] when the set lacks a correlation of the network.
+    /// [`ResidualError::MissingCorrelation`] when the set lacks a correlation of the network.
     pub fn network_data(
         &self,
         spec: &NetworkSpec,
@@ -180,13 +180,13 @@ impl TrainingSet {
             .iter()
             .map(|c| {
                 self.column(c)
-                    .ok_or_else(|| ResidualError::Spec(format!("training set lacks {c}")))
+                    .ok_or_else(|| ResidualError::MissingCorrelation(c.clone()))
             })
             .collect();
         let cols = cols?;
         let out = self
             .column(&spec.output)
-            .ok_or_else(|| ResidualError::Spec(format!("training set lacks {}", spec.output)))?;
+            .ok_or_else(|| ResidualError::MissingCorrelation(spec.output.clone()))?;
         let x = self
             .rows
             .iter()

@@ -125,7 +125,8 @@ pub fn default_channel_labels(cl: &ClosedLoop) -> Vec<String> {
 /// Build channels from labels in a measurement view.
 ///
 /// # Errors
-/// [`SimulationError::Channel`] for an unknown label or a duplicate.
+/// [`SimulationError::NotAState`] (or another channel variant) for an unknown label,
+/// [`SimulationError::DuplicateChannel`] for a duplicate.
 pub fn build_channels(
     cl: &ClosedLoop,
     labels: &[String],
@@ -137,7 +138,7 @@ pub fn build_channels(
 /// As [`build_channels`], with `d_<axis>` channels for the injected test signals of `injected`.
 ///
 /// # Errors
-/// [`SimulationError::Channel`] for an unknown label, a duplicate, or `d_` of an axis without a signal.
+/// As [`build_channels`], and [`SimulationError::NoTestSignal`] for `d_` of an axis without a signal.
 pub fn build_channels_injected(
     cl: &ClosedLoop,
     labels: &[String],
@@ -147,9 +148,7 @@ pub fn build_channels_injected(
     let mut out: Vec<Channel> = Vec::new();
     for label in labels {
         if out.iter().any(|c| &c.label == label) {
-            return Err(SimulationError::Channel(format!(
-                "channel `{label}` is listed twice"
-            )));
+            return Err(SimulationError::DuplicateChannel(label.clone()));
         }
         let channel = match ChannelKind::parse(label) {
             Some((ChannelKind::TestSignal, axis)) => test_signal_channel(label, axis, injected)?,
@@ -170,19 +169,10 @@ fn test_signal_channel(
     let idx = injected
         .iter()
         .position(|a| a.label() == axis)
-        .ok_or_else(|| {
-            SimulationError::Channel(format!(
-                "`{label}`: no test signal is injected into `{axis}` (injected: {})",
-                if injected.is_empty() {
-                    "none".to_string()
-                } else {
-                    injected
-                        .iter()
-                        .map(|a| a.label())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                }
-            ))
+        .ok_or_else(|| SimulationError::NoTestSignal {
+            label: label.to_string(),
+            axis: axis.to_string(),
+            injected: injected.to_vec(),
         })?;
     Ok(Channel {
         label: label.to_string(),
@@ -204,7 +194,10 @@ fn command_channel(
         .axes()
         .iter()
         .find(|a| a.id.label() == axis)
-        .ok_or_else(|| SimulationError::Channel(format!("`{label}`: no AMB axis `{axis}`")))?;
+        .ok_or_else(|| SimulationError::NoSuchAxis {
+            label: label.to_string(),
+            axis: axis.to_string(),
+        })?;
     let mut weights: Vec<(usize, f64)> = ax
         .controller
         .c
@@ -236,12 +229,15 @@ fn command_channel(
 /// displacement or velocity of a sensed axis.
 fn state_channel(cl: &ClosedLoop, label: &str, view: View) -> Result<Channel, SimulationError> {
     let i = cl.state_index(label).ok_or_else(|| {
-        SimulationError::Channel(format!(
-            "`{label}` is not a state of this rig (e.g. {}, {}, {})",
-            cl.state_labels()[0],
-            cl.state_labels()[cl.n_dof()],
-            cl.state_labels().last().map(String::as_str).unwrap_or("")
-        ))
+        let states = cl.state_labels();
+        SimulationError::NotAState {
+            label: label.to_string(),
+            examples: [
+                states[0].clone(),
+                states[cl.n_dof()].clone(),
+                states.last().cloned().unwrap_or_default(),
+            ],
+        }
     })?;
     let mut gain = 1.0;
     if view == View::Sensor {

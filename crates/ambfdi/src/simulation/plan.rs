@@ -99,7 +99,8 @@ impl SimulationPlan {
     /// (`i = kp (u + d)`, d held over each sample: `x_{k+1} = Phi x_k + Gamma_d d_k`).
     ///
     /// # Errors
-    /// As [`SimulationPlan::new`]; a signal on an axis that is not an AMB axis, or at another rate.
+    /// As [`SimulationPlan::new`]; a signal on an axis that is not an AMB axis
+    /// ([`SimulationError::SignalAxis`]), or at another rate ([`SimulationError::SignalRate`]).
     pub fn with_injection(
         cl: &ClosedLoop,
         excitation: &Excitation,
@@ -119,10 +120,11 @@ impl SimulationPlan {
         let injected: Vec<crate::bearing::AxisId> = signals.iter().map(|s| s.axis).collect();
         for s in signals {
             if (s.rate_hz - rate_hz).abs() > 1e-9 * rate_hz {
-                return Err(SimulationError::Settings(format!(
-                    "the test signal of {} is designed for {} Hz, the simulation runs at {rate_hz} Hz",
-                    s.axis, s.rate_hz
-                )));
+                return Err(SimulationError::SignalRate {
+                    axis: s.axis,
+                    signal_hz: s.rate_hz,
+                    rate_hz,
+                });
             }
         }
         let channels = build_channels_injected(cl, labels, view, &injected)?;
@@ -168,12 +170,7 @@ impl SimulationPlan {
         // Known inputs: Gamma_d = int_0^h e^{A_b s} ds D^-1 b_d for each injected axis.
         let mut b_d = DMatrix::zeros(n, signals.len());
         for (j, s) in signals.iter().enumerate() {
-            let ax = cl.axis(s.axis).ok_or_else(|| {
-                SimulationError::Settings(format!(
-                    "test signal on `{}`, which is not an AMB axis",
-                    s.axis
-                ))
-            })?;
+            let ax = cl.axis(s.axis).ok_or(SimulationError::SignalAxis(s.axis))?;
             let col = cl.command_input(ax);
             for i in 0..n {
                 b_d[(i, j)] = col[i] / d[i];
