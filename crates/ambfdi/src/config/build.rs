@@ -54,6 +54,42 @@ fn node_index(place: &str, node: i64, n_nodes: usize) -> Result<usize, ConfigErr
 /// [`ConfigError::Invalid`] naming the table entry and key; [`ConfigError::NoSuchNode`] for a node
 /// the shaft does not have.
 pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
+    let elements = shaft_elements(file)?;
+    let n_nodes = elements.len() + 1;
+    let discs = discs(file, n_nodes)?;
+    let beta = file
+        .damping
+        .as_ref()
+        .and_then(|d| d.structural_beta)
+        .unwrap_or(0.0);
+    non_negative("[damping]", "structural_beta", beta, "s")?;
+    let opts = file.options.clone().unwrap_or_default();
+    let options = RotorOptions {
+        shaft_rotary_inertia: opts.shaft_rotary_inertia.unwrap_or(false),
+        shaft_gyroscopics: opts.shaft_gyroscopics.unwrap_or(false),
+    };
+    let rotor =
+        Rotor::new(elements, discs, beta, options).map_err(|e| invalid("rotor", e.to_string()))?;
+    let bearings = bearings(file, n_nodes)?;
+    let speed = rpm_to_rad_s(speed_rpm(file)?);
+    let unbalances = unbalances(file, &rotor, n_nodes)?;
+    let noise = noise(file, &unbalances, speed)?;
+    let name = file
+        .rig
+        .as_ref()
+        .and_then(|r| r.name.clone())
+        .unwrap_or_else(|| "unnamed rig".into());
+    Ok(Rig {
+        name,
+        rotor,
+        bearings,
+        speed,
+        excitation: Excitation { unbalances, noise },
+    })
+}
+
+/// `[material]` and the `[[shaft]]` entries: the shaft elements in order, repeats expanded.
+fn shaft_elements(file: &RigFile) -> Result<Vec<ShaftElement>, ConfigError> {
     let material = file.material.as_ref().ok_or_else(|| {
         invalid(
             "[material]",
@@ -82,7 +118,11 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
             elements.push(e.clone());
         }
     }
-    let n_nodes = elements.len() + 1;
+    Ok(elements)
+}
+
+/// The `[[disc]]` entries.
+fn discs(file: &RigFile, n_nodes: usize) -> Result<Vec<Disc>, ConfigError> {
     let mut discs = Vec::new();
     for (i, d) in file.disc.iter().enumerate() {
         let place = format!("[[disc]] entry {}", i + 1);
@@ -104,20 +144,11 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
             )?,
         });
     }
-    let beta = file
-        .damping
-        .as_ref()
-        .and_then(|d| d.structural_beta)
-        .unwrap_or(0.0);
-    non_negative("[damping]", "structural_beta", beta, "s")?;
-    let opts = file.options.clone().unwrap_or_default();
-    let options = RotorOptions {
-        shaft_rotary_inertia: opts.shaft_rotary_inertia.unwrap_or(false),
-        shaft_gyroscopics: opts.shaft_gyroscopics.unwrap_or(false),
-    };
-    let rotor =
-        Rotor::new(elements, discs, beta, options).map_err(|e| invalid("rotor", e.to_string()))?;
+    Ok(discs)
+}
 
+/// The `[[bearing]]` entries, at most one magnetic bearing per node.
+fn bearings(file: &RigFile, n_nodes: usize) -> Result<Vec<Bearing>, ConfigError> {
     let mut bearings = Vec::new();
     for (i, b) in file.bearing.iter().enumerate() {
         let place = format!("[[bearing]] entry {}", i + 1);
@@ -135,7 +166,11 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
             amb_nodes.push(m.node);
         }
     }
+    Ok(bearings)
+}
 
+/// `[operation] speed_rpm`.
+fn speed_rpm(file: &RigFile) -> Result<f64, ConfigError> {
     let speed_rpm = file
         .operation
         .as_ref()
@@ -147,10 +182,17 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
             format!("speed_rpm = {speed_rpm} rpm must be finite and >= 0"),
         ));
     }
-    let speed = rpm_to_rad_s(speed_rpm);
+    Ok(speed_rpm)
+}
 
-    let unbalances = match &file.unbalance {
-        None => rotor
+/// The `[[unbalance]]` entries; without them, 0.1 g at 25 mm on every disc.
+fn unbalances(
+    file: &RigFile,
+    rotor: &Rotor,
+    n_nodes: usize,
+) -> Result<Vec<Unbalance>, ConfigError> {
+    let Some(list) = &file.unbalance else {
+        return Ok(rotor
             .discs
             .iter()
             .map(|d| Unbalance {
@@ -159,29 +201,32 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
                 radius: 0.025,
                 phase: 0.0,
             })
-            .collect(),
-        Some(list) => {
-            let mut v = Vec::new();
-            for (i, u) in list.iter().enumerate() {
-                let place = format!("[[unbalance]] entry {}", i + 1);
-                let node = node_index(&place, u.node, n_nodes)?;
-                let phase_deg = u.phase_deg.unwrap_or(0.0);
-                if !phase_deg.is_finite() {
-                    return Err(invalid(
-                        &place,
-                        format!("phase_deg = {phase_deg} is not finite"),
-                    ));
-                }
-                v.push(Unbalance {
-                    node,
-                    mass: non_negative(&place, "mass", u.mass, "kg")?,
-                    radius: non_negative(&place, "radius", u.radius.unwrap_or(0.025), "m")?,
-                    phase: phase_deg.to_radians(),
-                });
-            }
-            v
-        }
+            .collect());
     };
+    let mut v = Vec::new();
+    for (i, u) in list.iter().enumerate() {
+        let place = format!("[[unbalance]] entry {}", i + 1);
+        let node = node_index(&place, u.node, n_nodes)?;
+        let phase_deg = u.phase_deg.unwrap_or(0.0);
+        if !phase_deg.is_finite() {
+            return Err(invalid(
+                &place,
+                format!("phase_deg = {phase_deg} is not finite"),
+            ));
+        }
+        v.push(Unbalance {
+            node,
+            mass: non_negative(&place, "mass", u.mass, "kg")?,
+            radius: non_negative(&place, "radius", u.radius.unwrap_or(0.025), "m")?,
+            phase: phase_deg.to_radians(),
+        });
+    }
+    Ok(v)
+}
+
+/// The `[noise]` table; the reference force defaults to the largest RMS unbalance force at the
+/// operating speed.
+fn noise(file: &RigFile, unbalances: &[Unbalance], speed: f64) -> Result<Noise, ConfigError> {
     let noise_t = file.noise.clone().unwrap_or_default();
     let reference_force_rms = match noise_t.reference_force_rms {
         Some(f) => positive("[noise]", "reference_force_rms", f, "N")?,
@@ -198,7 +243,7 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
             }
         }
     };
-    let noise = Noise {
+    Ok(Noise {
         level_percent: non_negative(
             "[noise]",
             "level_percent",
@@ -216,18 +261,6 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
             Some(w) => Some(non_negative("[noise]", "intensity", w, "N^2 s")?),
             None => None,
         },
-    };
-    let name = file
-        .rig
-        .as_ref()
-        .and_then(|r| r.name.clone())
-        .unwrap_or_else(|| "unnamed rig".into());
-    Ok(Rig {
-        name,
-        rotor,
-        bearings,
-        speed,
-        excitation: Excitation { unbalances, noise },
     })
 }
 
@@ -400,6 +433,8 @@ fn bearing(place: &str, b: &BearingT, n_nodes: usize) -> Result<Bearing, ConfigE
     }
 }
 
+/// The controller of an AMB entry (`controller = "reference"`, or a table of kind `pid`,
+/// `state-space` or `transfer-function`) and its kind.
 fn controller(
     place: &str,
     value: Option<&toml::Value>,
@@ -407,54 +442,14 @@ fn controller(
 ) -> Result<(StateSpace, String), ConfigError> {
     let cplace = format!("{place}, controller");
     let design_gain = params.ki() * params.amplifier_gain.abs() * params.sensor_gain.abs();
-    let table: ControllerT = match value {
-        None => ControllerT {
-            kind: Some("reference".into()),
-            ..Default::default()
-        },
-        Some(toml::Value::String(s)) => ControllerT {
-            kind: Some(s.clone()),
-            ..Default::default()
-        },
-        Some(v @ toml::Value::Table(_)) => {
-            ControllerT::deserialize_value(v).map_err(|e| invalid(&cplace, e))?
-        }
-        Some(other) => {
-            return Err(invalid(
-                &cplace,
-                format!(
-                    "expected \"reference\" or a table, found {}",
-                    other.type_str()
-                ),
-            ));
-        }
-    };
+    let table = controller_table(&cplace, value)?;
     let kind = match &table.kind {
         Some(k) => k.clone(),
         None if table.a.is_some() => "state-space".into(),
         None if table.num.is_some() => "transfer-function".into(),
         None => "pid".into(),
     };
-    let pid_keys = [
-        ("kp", table.kp.is_some()),
-        ("kd", table.kd.is_some()),
-        ("ki", table.ki.is_some()),
-        ("derivative_filter_hz", table.derivative_filter_hz.is_some()),
-        ("lead_zero_hz", table.lead_zero_hz.is_some()),
-        ("lead_pole_hz", table.lead_pole_hz.is_some()),
-        ("lead_zero_damping", table.lead_zero_damping.is_some()),
-        ("lead_pole_damping", table.lead_pole_damping.is_some()),
-        ("lowpass_hz", table.lowpass_hz.is_some()),
-        ("lowpass_damping", table.lowpass_damping.is_some()),
-        ("design_gain", table.design_gain.is_some()),
-    ];
-    let ss_keys = [
-        ("a", table.a.is_some()),
-        ("b", table.b.is_some()),
-        ("c", table.c.is_some()),
-        ("d", table.d.is_some()),
-    ];
-    let tf_keys = [("num", table.num.is_some()), ("den", table.den.is_some())];
+    let (pid_keys, ss_keys, tf_keys) = (pid_keys(&table), ss_keys(&table), tf_keys(&table));
     let reject = |keys: &[(&str, bool)], k: &str| -> Result<(), ConfigError> {
         if let Some((name, _)) = keys.iter().find(|(_, s)| *s) {
             return Err(invalid(
@@ -477,56 +472,12 @@ fn controller(
         "pid" => {
             reject(&ss_keys, &kind)?;
             reject(&tf_keys, &kind)?;
-            let r = PidLeadDesign::reference(design_gain);
-            let d = PidLeadDesign {
-                kp: table.kp.unwrap_or(r.kp),
-                kd: table.kd.unwrap_or(r.kd),
-                ki: table.ki.unwrap_or(r.ki),
-                derivative_filter_hz: table.derivative_filter_hz.unwrap_or(r.derivative_filter_hz),
-                lead_zero_hz: table.lead_zero_hz.unwrap_or(r.lead_zero_hz),
-                lead_pole_hz: table.lead_pole_hz.unwrap_or(r.lead_pole_hz),
-                lead_zero_damping: table.lead_zero_damping.unwrap_or(r.lead_zero_damping),
-                lead_pole_damping: table.lead_pole_damping.unwrap_or(r.lead_pole_damping),
-                lowpass_hz: table.lowpass_hz.unwrap_or(r.lowpass_hz),
-                lowpass_damping: table.lowpass_damping.unwrap_or(r.lowpass_damping),
-                design_gain: table.design_gain.unwrap_or(r.design_gain),
-            };
-            d.realise().map_err(err)?
+            pid_design(&table, design_gain).realise().map_err(err)?
         }
         "state-space" => {
             reject(&pid_keys, &kind)?;
             reject(&tf_keys, &kind)?;
-            let a = table
-                .a
-                .clone()
-                .ok_or_else(|| invalid(&cplace, "key `a` (rows of Ac) is required"))?;
-            let k = a.len();
-            if let Some((i, r)) = a.iter().enumerate().find(|(_, r)| r.len() != k) {
-                return Err(invalid(
-                    &cplace,
-                    format!(
-                        "a: row {} has {} entries, expected {k} (a square matrix)",
-                        i + 1,
-                        r.len()
-                    ),
-                ));
-            }
-            let b = table
-                .b
-                .clone()
-                .ok_or_else(|| invalid(&cplace, "key `b` (Bc) is required"))?;
-            let c = table
-                .c
-                .clone()
-                .ok_or_else(|| invalid(&cplace, "key `c` (Cc) is required"))?;
-            let am = nalgebra::DMatrix::from_fn(k, k, |i, j| a[i][j]);
-            StateSpace::new(
-                am,
-                nalgebra::DVector::from_vec(b),
-                nalgebra::DVector::from_vec(c),
-                table.d.unwrap_or(0.0),
-            )
-            .map_err(|e| err(e.into()))?
+            state_space(&cplace, &table)?
         }
         "transfer-function" => {
             reject(&pid_keys, &kind)?;
@@ -553,6 +504,117 @@ fn controller(
         }
     };
     Ok((ss, kind))
+}
+
+/// The controller value as a table: absent means `reference`, a string is the kind.
+fn controller_table(cplace: &str, value: Option<&toml::Value>) -> Result<ControllerT, ConfigError> {
+    match value {
+        None => Ok(ControllerT {
+            kind: Some("reference".into()),
+            ..Default::default()
+        }),
+        Some(toml::Value::String(s)) => Ok(ControllerT {
+            kind: Some(s.clone()),
+            ..Default::default()
+        }),
+        Some(v @ toml::Value::Table(_)) => {
+            ControllerT::deserialize_value(v).map_err(|e| invalid(cplace, e))
+        }
+        Some(other) => Err(invalid(
+            cplace,
+            format!(
+                "expected \"reference\" or a table, found {}",
+                other.type_str()
+            ),
+        )),
+    }
+}
+
+/// The keys of kind `pid`, each with whether the table sets it.
+fn pid_keys(t: &ControllerT) -> [(&'static str, bool); 11] {
+    [
+        ("kp", t.kp.is_some()),
+        ("kd", t.kd.is_some()),
+        ("ki", t.ki.is_some()),
+        ("derivative_filter_hz", t.derivative_filter_hz.is_some()),
+        ("lead_zero_hz", t.lead_zero_hz.is_some()),
+        ("lead_pole_hz", t.lead_pole_hz.is_some()),
+        ("lead_zero_damping", t.lead_zero_damping.is_some()),
+        ("lead_pole_damping", t.lead_pole_damping.is_some()),
+        ("lowpass_hz", t.lowpass_hz.is_some()),
+        ("lowpass_damping", t.lowpass_damping.is_some()),
+        ("design_gain", t.design_gain.is_some()),
+    ]
+}
+
+/// The keys of kind `state-space`.
+fn ss_keys(t: &ControllerT) -> [(&'static str, bool); 4] {
+    [
+        ("a", t.a.is_some()),
+        ("b", t.b.is_some()),
+        ("c", t.c.is_some()),
+        ("d", t.d.is_some()),
+    ]
+}
+
+/// The keys of kind `transfer-function`.
+fn tf_keys(t: &ControllerT) -> [(&'static str, bool); 2] {
+    [("num", t.num.is_some()), ("den", t.den.is_some())]
+}
+
+/// Kind `pid`: the reference design with the table's values in place of its own.
+fn pid_design(t: &ControllerT, design_gain: f64) -> PidLeadDesign {
+    let r = PidLeadDesign::reference(design_gain);
+    PidLeadDesign {
+        kp: t.kp.unwrap_or(r.kp),
+        kd: t.kd.unwrap_or(r.kd),
+        ki: t.ki.unwrap_or(r.ki),
+        derivative_filter_hz: t.derivative_filter_hz.unwrap_or(r.derivative_filter_hz),
+        lead_zero_hz: t.lead_zero_hz.unwrap_or(r.lead_zero_hz),
+        lead_pole_hz: t.lead_pole_hz.unwrap_or(r.lead_pole_hz),
+        lead_zero_damping: t.lead_zero_damping.unwrap_or(r.lead_zero_damping),
+        lead_pole_damping: t.lead_pole_damping.unwrap_or(r.lead_pole_damping),
+        lowpass_hz: t.lowpass_hz.unwrap_or(r.lowpass_hz),
+        lowpass_damping: t.lowpass_damping.unwrap_or(r.lowpass_damping),
+        design_gain: t.design_gain.unwrap_or(r.design_gain),
+    }
+}
+
+/// Kind `state-space`: `a` (rows of a square Ac), `b`, `c` and optionally `d`.
+fn state_space(cplace: &str, t: &ControllerT) -> Result<StateSpace, ConfigError> {
+    let a =
+        t.a.clone()
+            .ok_or_else(|| invalid(cplace, "key `a` (rows of Ac) is required"))?;
+    let k = a.len();
+    if let Some((i, r)) = a.iter().enumerate().find(|(_, r)| r.len() != k) {
+        return Err(invalid(
+            cplace,
+            format!(
+                "a: row {} has {} entries, expected {k} (a square matrix)",
+                i + 1,
+                r.len()
+            ),
+        ));
+    }
+    let b =
+        t.b.clone()
+            .ok_or_else(|| invalid(cplace, "key `b` (Bc) is required"))?;
+    let c =
+        t.c.clone()
+            .ok_or_else(|| invalid(cplace, "key `c` (Cc) is required"))?;
+    let am = nalgebra::DMatrix::from_fn(k, k, |i, j| a[i][j]);
+    StateSpace::new(
+        am,
+        nalgebra::DVector::from_vec(b),
+        nalgebra::DVector::from_vec(c),
+        t.d.unwrap_or(0.0),
+    )
+    .map_err(|e| {
+        invalid(
+            cplace,
+            crate::controller::ControllerError::from(e).to_string(),
+        )
+    })
 }
 
 impl ControllerT {
