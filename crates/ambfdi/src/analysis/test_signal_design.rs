@@ -78,16 +78,92 @@ pub fn design_injection(
     settings.validate()?;
     let h = 1.0 / rate_hz;
     let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
-    let speed_hz = cl.speed() / (2.0 * PI);
-    let n_axes = settings.axes.len();
-    let dof = |a: AxisId| -> Result<usize, AnalysisError> {
-        cl.axis(a)
-            .map(|x| x.dof)
-            .ok_or(AnalysisError::NotAnAmbAxis(a))
+    let r = Responses {
+        cl,
+        ab: &ab,
+        bal: &bal,
+        h,
+        rate_hz,
+        period: period_samples(settings, rate_hz)?,
     };
     // Waveforms before scaling.
     let mut raw: Vec<(AxisId, Vec<f64>, Vec<usize>)> = Vec::new();
-    let period = match settings.signal {
+    for (i, &axis) in settings.axes.iter().enumerate() {
+        let (w, bins) = unscaled_waveform(&r, settings, i, axis)?;
+        raw.push((axis, w, bins));
+    }
+    let x_unb = unbalance_response(cl, &excitation.unbalances, cl.speed())?;
+    let mut signals = Vec::new();
+    let mut unbalance_rms = Vec::new();
+    let mut added_rms = Vec::new();
+    for (axis, w, bins) in raw {
+        let d = r.dof(axis)?;
+        let sig = TestSignal {
+            axis,
+            rate_hz,
+            waveform: w,
+            bins,
+        };
+        let mut own = 0.0;
+        for &m in &sig.bins {
+            let g = r.command(axis, r.omega(m))?[d];
+            own += (g * sig.bin_amplitude(m)).norm_sqr() / 2.0;
+        }
+        let u_rms = x_unb[d].norm() / 2f64.sqrt();
+        let target = settings.level_percent / 100.0 * u_rms;
+        let scale = if own > 0.0 { target / own.sqrt() } else { 0.0 };
+        unbalance_rms.push(u_rms);
+        added_rms.push(target);
+        signals.push(sig.scaled(scale));
+    }
+    let (total_x, total_i) = mean_squares(&r, &signals)?;
+    Ok(InjectionDesign {
+        settings: settings.clone(),
+        rate_hz,
+        period: r.period,
+        command_rms: signals.iter().map(|s| s.rms()).collect(),
+        signals,
+        unbalance_rms,
+        added_rms,
+        added_rms_total: total_x.iter().map(|v| v.sqrt()).collect(),
+        current_rms: total_i.iter().map(|v| v.sqrt()).collect(),
+    })
+}
+
+/// The balanced loop, the sample grid and the period the design's responses are computed on.
+struct Responses<'a> {
+    cl: &'a ClosedLoop,
+    ab: &'a nalgebra::DMatrix<f64>,
+    bal: &'a crate::linalg::Balancing,
+    h: f64,
+    rate_hz: f64,
+    period: usize,
+}
+
+impl Responses<'_> {
+    /// The state's response at `omega` to a unit command held over a sample at axis `b`.
+    fn command(&self, b: AxisId, omega: f64) -> Result<DVector<Complex<f64>>, AnalysisError> {
+        command_response(self.cl, self.ab, self.bal, b, omega, self.h)
+    }
+
+    /// The frequency (rad/s) of line m of the period.
+    fn omega(&self, m: usize) -> f64 {
+        2.0 * PI * m as f64 * self.rate_hz / self.period as f64
+    }
+
+    /// The translational DOF of an AMB axis.
+    fn dof(&self, a: AxisId) -> Result<usize, AnalysisError> {
+        self.cl
+            .axis(a)
+            .map(|x| x.dof)
+            .ok_or(AnalysisError::NotAnAmbAxis(a))
+    }
+}
+
+/// Samples per period: `rate / spacing` for the multisine and noise; a whole maximum-length
+/// sequence of held bits for the PRBS.
+fn period_samples(settings: &InjectionSettings, rate_hz: f64) -> Result<usize, AnalysisError> {
+    Ok(match settings.signal {
         SignalKind::Multisine | SignalKind::Noise => settings.period_samples(rate_hz)?,
         SignalKind::Prbs => {
             let hold = ((rate_hz / (2.0 * settings.max_hz)).round() as usize).max(1);
@@ -98,78 +174,71 @@ pub fn design_injection(
                 .unwrap_or(11);
             hold * ((1usize << bits) - 1)
         }
-    };
-    for (i, &axis) in settings.axes.iter().enumerate() {
-        let d = dof(axis)?;
-        match settings.signal {
-            SignalKind::Multisine | SignalKind::Noise => {
-                let bins = line_bins(settings, i, n_axes, speed_hz);
-                let amp: Vec<f64> = if settings.signal == SignalKind::Multisine {
-                    let g_flat = {
-                        let w = 2.0 * PI * settings.flat_below_hz.max(settings.spacing_hz);
-                        command_response(cl, &ab, &bal, axis, w, h)?[d].norm()
-                    };
-                    bins.iter()
-                        .map(|&m| {
-                            let f = m as f64 * rate_hz / period as f64;
-                            if f <= settings.flat_below_hz {
-                                Ok(1.0)
-                            } else {
-                                let g = command_response(cl, &ab, &bal, axis, 2.0 * PI * f, h)?[d]
-                                    .norm();
-                                Ok(g_flat / g)
-                            }
-                        })
-                        .collect::<Result<_, AnalysisError>>()?
-                } else {
-                    vec![1.0; bins.len()]
+    })
+}
+
+/// The waveform of axis `axis` (the i-th of the settings) before scaling, and its lines: a
+/// multisine flat below `flat_below_hz` and inversely proportional to the displacement response
+/// above, periodic noise, or a PRBS.
+fn unscaled_waveform(
+    r: &Responses,
+    settings: &InjectionSettings,
+    i: usize,
+    axis: AxisId,
+) -> Result<(Vec<f64>, Vec<usize>), AnalysisError> {
+    let d = r.dof(axis)?;
+    let (rate_hz, period) = (r.rate_hz, r.period);
+    let speed_hz = r.cl.speed() / (2.0 * PI);
+    match settings.signal {
+        SignalKind::Multisine | SignalKind::Noise => {
+            let bins = line_bins(settings, i, settings.axes.len(), speed_hz);
+            let amp: Vec<f64> = if settings.signal == SignalKind::Multisine {
+                let g_flat = {
+                    let w = 2.0 * PI * settings.flat_below_hz.max(settings.spacing_hz);
+                    r.command(axis, w)?[d].norm()
                 };
-                let phase = if settings.signal == SignalKind::Multisine {
-                    schroeder_phases(&amp)
-                } else {
-                    random_phases(bins.len(), settings.seed, i as u64)
-                };
-                raw.push((axis, synthesize(period, &bins, &amp, &phase), bins));
-            }
-            SignalKind::Prbs => {
-                let hold = ((rate_hz / (2.0 * settings.max_hz)).round() as usize).max(1);
-                let bits = ((period / hold) + 1).trailing_zeros();
-                let w = prbs(bits, hold, settings.seed.wrapping_add(i as u64 * 37))?;
-                let max_m = (settings.max_hz * period as f64 / rate_hz).floor() as usize;
-                let run = speed_hz * period as f64 / rate_hz;
-                let bins = (1..=max_m)
-                    .filter(|&m| (m as f64 - run).abs() > 1e-6)
-                    .collect();
-                raw.push((axis, w, bins));
-            }
+                bins.iter()
+                    .map(|&m| {
+                        let f = m as f64 * rate_hz / period as f64;
+                        if f <= settings.flat_below_hz {
+                            Ok(1.0)
+                        } else {
+                            let g = r.command(axis, 2.0 * PI * f)?[d].norm();
+                            Ok(g_flat / g)
+                        }
+                    })
+                    .collect::<Result<_, AnalysisError>>()?
+            } else {
+                vec![1.0; bins.len()]
+            };
+            let phase = if settings.signal == SignalKind::Multisine {
+                schroeder_phases(&amp)
+            } else {
+                random_phases(bins.len(), settings.seed, i as u64)
+            };
+            Ok((synthesize(period, &bins, &amp, &phase), bins))
+        }
+        SignalKind::Prbs => {
+            let hold = ((rate_hz / (2.0 * settings.max_hz)).round() as usize).max(1);
+            let bits = ((period / hold) + 1).trailing_zeros();
+            let w = prbs(bits, hold, settings.seed.wrapping_add(i as u64 * 37))?;
+            let max_m = (settings.max_hz * period as f64 / rate_hz).floor() as usize;
+            let run = speed_hz * period as f64 / rate_hz;
+            let bins = (1..=max_m)
+                .filter(|&m| (m as f64 - run).abs() > 1e-6)
+                .collect();
+            Ok((w, bins))
         }
     }
-    let x_unb = unbalance_response(cl, &excitation.unbalances, cl.speed())?;
-    let mut signals = Vec::new();
-    let mut unbalance_rms = Vec::new();
-    let mut added_rms = Vec::new();
-    for (axis, w, bins) in raw {
-        let d = dof(axis)?;
-        let sig = TestSignal {
-            axis,
-            rate_hz,
-            waveform: w,
-            bins,
-        };
-        let mut own = 0.0;
-        for &m in &sig.bins {
-            let omega = 2.0 * PI * m as f64 * rate_hz / period as f64;
-            let g = command_response(cl, &ab, &bal, axis, omega, h)?[d];
-            own += (g * sig.bin_amplitude(m)).norm_sqr() / 2.0;
-        }
-        let u_rms = x_unb[d].norm() / 2f64.sqrt();
-        let target = settings.level_percent / 100.0 * u_rms;
-        let scale = if own > 0.0 { target / own.sqrt() } else { 0.0 };
-        unbalance_rms.push(u_rms);
-        added_rms.push(target);
-        signals.push(sig.scaled(scale));
-    }
-    // Totals: displacement and coil current from all signals together.
+}
+
+/// Mean squares of the displacement and the coil current at each injected axis from all signals
+/// together.
+fn mean_squares(
+    r: &Responses,
+    signals: &[TestSignal],
+) -> Result<(Vec<f64>, Vec<f64>), AnalysisError> {
+    let cl = r.cl;
     let mut total_x = vec![0.0; signals.len()];
     let mut total_i = vec![0.0; signals.len()];
     let all_bins: Vec<usize> = {
@@ -182,12 +251,12 @@ pub fn design_injection(
         v
     };
     for &m in &all_bins {
-        let omega = 2.0 * PI * m as f64 * rate_hz / period as f64;
+        let omega = r.omega(m);
         let mut x = DVector::from_element(cl.n_states(), Complex::new(0.0, 0.0));
-        for s in &signals {
+        for s in signals {
             let dm = s.bin_amplitude(m);
             if dm.norm() > 0.0 {
-                x += command_response(cl, &ab, &bal, s.axis, omega, h)? * dm;
+                x += r.command(s.axis, omega)? * dm;
             }
         }
         for (i, s) in signals.iter().enumerate() {
@@ -197,21 +266,12 @@ pub fn design_injection(
                 .map(|k| x[ax.state_offset + k] * ax.controller.c[k])
                 .sum::<Complex<f64>>()
                 + x[ax.dof] * (ax.controller.d * ax.params.sensor_gain);
-            let i_amp = (u + zoh_factor(omega, h) * s.bin_amplitude(m)) * ax.params.amplifier_gain;
+            let i_amp =
+                (u + zoh_factor(omega, r.h) * s.bin_amplitude(m)) * ax.params.amplifier_gain;
             total_i[i] += i_amp.norm_sqr() / 2.0;
         }
     }
-    Ok(InjectionDesign {
-        settings: settings.clone(),
-        rate_hz,
-        period,
-        command_rms: signals.iter().map(|s| s.rms()).collect(),
-        signals,
-        unbalance_rms,
-        added_rms,
-        added_rms_total: total_x.iter().map(|v| v.sqrt()).collect(),
-        current_rms: total_i.iter().map(|v| v.sqrt()).collect(),
-    })
+    Ok((total_x, total_i))
 }
 
 /// Zero-lag correlation of the periodic response to test signals (held over each sample):
