@@ -12,7 +12,7 @@ use super::progress::bar;
 use ambfdi::analysis::covariance;
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
-use ambfdi::record::{CsvWriter, metadata_path, read_csv, read_csv_header, write_atomic};
+use ambfdi::record::{CsvInfo, CsvWriter, metadata_path, read_csv, read_csv_header, write_atomic};
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
     ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
@@ -268,24 +268,7 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
         );
     }
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs.clone(), window)?;
-    let lag_pairs: Vec<(usize, usize)> = match &a.pairs {
-        None => (0..labels.len()).map(|i| (i, i)).collect(),
-        Some(spec) => {
-            let mut v = Vec::new();
-            for p in spec.split(',') {
-                let (x, y) = p
-                    .split_once(':')
-                    .with_context(|| format!("--pairs: `{p}` is not of the form a:b"))?;
-                let find = |l: &str| {
-                    labels.iter().position(|s| s == l.trim()).with_context(|| {
-                        format!("--pairs: no channel `{l}` among the selected channels")
-                    })
-                };
-                v.push((find(x)?, find(y)?));
-            }
-            v
-        }
-    };
+    let lag_pairs = lag_pairs(a.pairs.as_deref(), &labels)?;
     let mut buf = WindowBuffer {
         window,
         current: VecSink::default(),
@@ -307,22 +290,80 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
             a.window
         );
     }
-    let nch = labels.len();
-    let matrix = |vals: &[f64]| {
-        let mut m = nalgebra::DMatrix::zeros(nch, nch);
-        for (p, &(i, j)) in pairs.iter().enumerate() {
-            m[(i, j)] = vals[p];
-            m[(j, i)] = vals[p];
-        }
-        m
-    };
     let max_lag = match a.max_lag {
         Some(s) if !(s.is_finite() && s >= 0.0) => bail!("--max-lag {s}: must be >= 0 s"),
         Some(s) => Some((s * info.rate_hz).round() as usize),
         None => None,
     };
+    let c = Correlated {
+        labels,
+        pairs,
+        info,
+        window,
+        acc,
+        buf,
+    };
     if a.json {
-        let windows: Vec<serde_json::Value> = acc
+        print!("{}", json_text(&c.json(&a, &lag_pairs, max_lag)));
+    } else {
+        c.print(&a);
+    }
+    Ok(())
+}
+
+/// `--pairs a:b,...` as channel indices; every channel with itself without it.
+fn lag_pairs(spec: Option<&str>, labels: &[String]) -> Result<Vec<(usize, usize)>> {
+    let Some(spec) = spec else {
+        return Ok((0..labels.len()).map(|i| (i, i)).collect());
+    };
+    let mut v = Vec::new();
+    for p in spec.split(',') {
+        let (x, y) = p
+            .split_once(':')
+            .with_context(|| format!("--pairs: `{p}` is not of the form a:b"))?;
+        let find = |l: &str| {
+            labels
+                .iter()
+                .position(|s| s == l.trim())
+                .with_context(|| format!("--pairs: no channel `{l}` among the selected channels"))
+        };
+        v.push((find(x)?, find(y)?));
+    }
+    Ok(v)
+}
+
+/// The windowed correlations of a record (and its windows' samples for lagged correlations).
+struct Correlated {
+    labels: Vec<String>,
+    pairs: Vec<(usize, usize)>,
+    info: CsvInfo,
+    window: u64,
+    acc: WindowedCorrelation,
+    buf: WindowBuffer,
+}
+
+impl Correlated {
+    /// The symmetric correlation matrix of a window's pair values.
+    fn matrix(&self, vals: &[f64]) -> nalgebra::DMatrix<f64> {
+        let nch = self.labels.len();
+        let mut m = nalgebra::DMatrix::zeros(nch, nch);
+        for (p, &(i, j)) in self.pairs.iter().enumerate() {
+            m[(i, j)] = vals[p];
+            m[(j, i)] = vals[p];
+        }
+        m
+    }
+
+    /// Every window's matrix, and the lagged correlations of `lag_pairs` up to `max_lag` samples.
+    fn json(
+        &self,
+        a: &CorrelateArgs,
+        lag_pairs: &[(usize, usize)],
+        max_lag: Option<usize>,
+    ) -> serde_json::Value {
+        let (labels, info) = (&self.labels, &self.info);
+        let windows: Vec<serde_json::Value> = self
+            .acc
             .windows
             .iter()
             .enumerate()
@@ -330,9 +371,9 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
                 let mut v = json!({
                     "start_s": win.start_sample as f64 / info.rate_hz,
                     "samples": win.samples,
-                    "R": rows(&matrix(&win.values)),
+                    "R": rows(&self.matrix(&win.values)),
                 });
-                if let (Some(m), Some(data)) = (max_lag, buf.done.get(w)) {
+                if let (Some(m), Some(data)) = (max_lag, self.buf.done.get(w)) {
                     let lagged: Vec<serde_json::Value> = lag_pairs
                         .iter()
                         .map(|&(i, j)| {
@@ -349,55 +390,60 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
                 v
             })
             .collect();
-        let v = json!({
+        json!({
             "labels": labels,
             "rate_hz": info.rate_hz,
             "window_s": a.window,
-            "window_samples": window,
-            "leftover_samples": acc.leftover,
+            "window_samples": self.window,
+            "leftover_samples": self.acc.leftover,
             "lag_step_s": 1.0 / info.rate_hz,
             "windows": windows,
-        });
-        print!("{}", json_text(&v));
-        return Ok(());
+        })
     }
-    println!(
-        "{}: {} samples at {} Hz, {} windows of {} s ({} samples left over)",
-        path.display(),
-        info.samples,
-        info.rate_hz,
-        acc.windows.len(),
-        a.window,
-        acc.leftover
-    );
-    for (w, win) in acc.windows.iter().enumerate() {
+
+    /// Every window's matrix (the mean squares only beyond 8 channels).
+    fn print(&self, a: &CorrelateArgs) {
+        let (labels, info, acc) = (&self.labels, &self.info, &self.acc);
+        let nch = labels.len();
         println!(
-            "window {} (from {} s):",
-            w + 1,
-            win.start_sample as f64 / info.rate_hz
+            "{}: {} samples at {} Hz, {} windows of {} s ({} samples left over)",
+            a.data.display(),
+            info.samples,
+            info.rate_hz,
+            acc.windows.len(),
+            a.window,
+            acc.leftover
         );
-        let m = matrix(&win.values);
-        if nch <= 8 {
-            print!("  {:>12}", "");
-            for l in &labels {
-                print!(" {l:>12}");
-            }
-            println!();
-            for i in 0..nch {
-                print!("  {:>12}", labels[i]);
-                for j in 0..nch {
-                    print!(" {:>12.4e}", m[(i, j)]);
+        for (w, win) in acc.windows.iter().enumerate() {
+            println!(
+                "window {} (from {} s):",
+                w + 1,
+                win.start_sample as f64 / info.rate_hz
+            );
+            let m = self.matrix(&win.values);
+            if nch <= 8 {
+                print!("  {:>12}", "");
+                for l in labels {
+                    print!(" {l:>12}");
                 }
                 println!();
+                for i in 0..nch {
+                    print!("  {:>12}", labels[i]);
+                    for j in 0..nch {
+                        print!(" {:>12.4e}", m[(i, j)]);
+                    }
+                    println!();
+                }
+            } else {
+                for i in 0..nch {
+                    println!("  R({0},{0}) = {1:.6e}", labels[i], m[(i, i)]);
+                }
+                println!(
+                    "  (more than 8 channels: the mean squares only; --json gives every pair)"
+                );
             }
-        } else {
-            for i in 0..nch {
-                println!("  R({0},{0}) = {1:.6e}", labels[i], m[(i, i)]);
-            }
-            println!("  (more than 8 channels: the mean squares only; --json gives every pair)");
         }
     }
-    Ok(())
 }
 
 /// The sample rate of a CSV file from its first two rows.

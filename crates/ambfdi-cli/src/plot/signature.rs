@@ -201,39 +201,7 @@ impl Draw for HeatDraw {
             for (i, row) in self.cells[v].iter().enumerate() {
                 for (j, c) in row.iter().enumerate() {
                     let (cx, cy) = (x0 + cw * j as i32, top + rh * i as i32);
-                    let fill = if !c.stable {
-                        RGBColor(170, 170, 170)
-                    } else if c.ratio.is_nan() {
-                        RGBColor(255, 255, 255)
-                    } else {
-                        ratio_colour(c.ratio)
-                    };
-                    area.draw(&Rectangle::new(
-                        [(cx, cy), (cx + cw, cy + rh)],
-                        fill.filled(),
-                    ))?;
-                    area.draw(&Rectangle::new(
-                        [(cx, cy), (cx + cw, cy + rh)],
-                        RGBColor(255, 255, 255).stroke_width(1),
-                    ))?;
-                    if c.responds {
-                        area.draw(&Rectangle::new(
-                            [(cx + 2, cy + 2), (cx + cw - 2, cy + rh - 2)],
-                            BLACK.stroke_width(2),
-                        ))?;
-                    }
-                    let label = if c.stable {
-                        ratio_text(c.ratio)
-                    } else {
-                        "unst.".into()
-                    };
-                    let dark = c.stable && c.ratio.is_finite() && c.ratio > 10.0;
-                    let colour = if dark { WHITE } else { BLACK };
-                    area.draw(&Text::new(
-                        label,
-                        (cx + cw / 2, cy + rh / 2),
-                        text_at(cell_font, HPos::Center, VPos::Center).color(&colour),
-                    ))?;
+                    draw_cell(area, c, (cx, cy), (cw, rh), cell_font)?;
                 }
             }
         }
@@ -242,47 +210,7 @@ impl Draw for HeatDraw {
             ((left + x_end) / 2, bottom + 14),
             text_at(AXIS, HPos::Center, VPos::Top),
         ))?;
-        // Colour scale.
-        let bx = x_end + 40;
-        let steps = 60;
-        let bh = bottom - top;
-        for s in 0..steps {
-            let u = 1.0 - 2.0 * (s as f64 + 0.5) / steps as f64;
-            let r = 10f64.powf(u * DECADES);
-            let y0 = top + bh * s / steps;
-            let y1 = top + bh * (s + 1) / steps;
-            area.draw(&Rectangle::new(
-                [(bx, y0), (bx + 24, y1 + 1)],
-                ratio_colour(r).filled(),
-            ))?;
-        }
-        area.draw(&Rectangle::new(
-            [(bx, top), (bx + 24, bottom)],
-            BLACK.stroke_width(1),
-        ))?;
-        for k in -(DECADES as i32)..=(DECADES as i32) {
-            let y = top + ((DECADES - k as f64) / (2.0 * DECADES) * bh as f64) as i32;
-            area.draw(&PathElement::new(
-                [(bx + 24, y), (bx + 30, y)],
-                BLACK.stroke_width(1),
-            ))?;
-            area.draw(&Text::new(
-                number(10f64.powi(k)),
-                (bx + 34, y),
-                text_at(TICK - 2.0, HPos::Left, VPos::Center),
-            ))?;
-        }
-        area.draw(&PathElement::new(
-            [(bx - 4, (top + bottom) / 2), (bx + 28, (top + bottom) / 2)],
-            BLACK.stroke_width(2),
-        ))?;
-        area.draw(&Text::new(
-            RATIO_LABEL,
-            (bx + 92, (top + bottom) / 2),
-            text(AXIS - 2.0)
-                .transform(FontTransform::Rotate90)
-                .pos(Pos::new(HPos::Center, VPos::Top)),
-        ))?;
+        draw_ratio_scale(area, x_end + 40, top, bottom)?;
         area.draw(&Text::new(
             "outlined: above the threshold; grey: unstable",
             (w - 4, bottom + 16),
@@ -290,6 +218,99 @@ impl Draw for HeatDraw {
         ))?;
         Ok(())
     }
+}
+
+/// One cell of the heat map at `(cx, cy)`, `cw` by `rh` pixels: its colour, outline and ratio.
+fn draw_cell<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: &Cell,
+    (cx, cy): (i32, i32),
+    (cw, rh): (i32, i32),
+    cell_font: f64,
+) -> Result<(), PlotError> {
+    let fill = if !c.stable {
+        RGBColor(170, 170, 170)
+    } else if c.ratio.is_nan() {
+        RGBColor(255, 255, 255)
+    } else {
+        ratio_colour(c.ratio)
+    };
+    area.draw(&Rectangle::new(
+        [(cx, cy), (cx + cw, cy + rh)],
+        fill.filled(),
+    ))?;
+    area.draw(&Rectangle::new(
+        [(cx, cy), (cx + cw, cy + rh)],
+        RGBColor(255, 255, 255).stroke_width(1),
+    ))?;
+    if c.responds {
+        area.draw(&Rectangle::new(
+            [(cx + 2, cy + 2), (cx + cw - 2, cy + rh - 2)],
+            BLACK.stroke_width(2),
+        ))?;
+    }
+    let label = if c.stable {
+        ratio_text(c.ratio)
+    } else {
+        "unst.".into()
+    };
+    let dark = c.stable && c.ratio.is_finite() && c.ratio > 10.0;
+    let colour = if dark { WHITE } else { BLACK };
+    area.draw(&Text::new(
+        label,
+        (cx + cw / 2, cy + rh / 2),
+        text_at(cell_font, HPos::Center, VPos::Center).color(&colour),
+    ))?;
+    Ok(())
+}
+
+/// The colour scale of the ratios at `bx`, from `top` to `bottom`, with a tick per decade.
+fn draw_ratio_scale<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    bx: i32,
+    top: i32,
+    bottom: i32,
+) -> Result<(), PlotError> {
+    let steps = 60;
+    let bh = bottom - top;
+    for s in 0..steps {
+        let u = 1.0 - 2.0 * (s as f64 + 0.5) / steps as f64;
+        let r = 10f64.powf(u * DECADES);
+        let y0 = top + bh * s / steps;
+        let y1 = top + bh * (s + 1) / steps;
+        area.draw(&Rectangle::new(
+            [(bx, y0), (bx + 24, y1 + 1)],
+            ratio_colour(r).filled(),
+        ))?;
+    }
+    area.draw(&Rectangle::new(
+        [(bx, top), (bx + 24, bottom)],
+        BLACK.stroke_width(1),
+    ))?;
+    for k in -(DECADES as i32)..=(DECADES as i32) {
+        let y = top + ((DECADES - k as f64) / (2.0 * DECADES) * bh as f64) as i32;
+        area.draw(&PathElement::new(
+            [(bx + 24, y), (bx + 30, y)],
+            BLACK.stroke_width(1),
+        ))?;
+        area.draw(&Text::new(
+            number(10f64.powi(k)),
+            (bx + 34, y),
+            text_at(TICK - 2.0, HPos::Left, VPos::Center),
+        ))?;
+    }
+    area.draw(&PathElement::new(
+        [(bx - 4, (top + bottom) / 2), (bx + 28, (top + bottom) / 2)],
+        BLACK.stroke_width(2),
+    ))?;
+    area.draw(&Text::new(
+        RATIO_LABEL,
+        (bx + 92, (top + bottom) / 2),
+        text(AXIS - 2.0)
+            .transform(FontTransform::Rotate90)
+            .pos(Pos::new(HPos::Center, VPos::Top)),
+    ))?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@ use crate::plot::Figure;
 use ambfdi::analysis::Whirl;
 use ambfdi::bearing::Bearing;
 use ambfdi::diagnosis::Detector;
+use ambfdi::rig::Rig;
 use ambfdi::study::{CaseResult, StudyResult, paper};
 
 use super::figures::ModelData;
@@ -29,6 +30,13 @@ pub(super) fn rig_section(pg: &mut Page, input: &ReportInput) {
         num(r.rotor.total_mass(), 4),
         num(r.rotor.node_positions().last().copied().unwrap_or(0.0), 4)
     ));
+    shaft_tables(pg, r);
+    bearing_tables(pg, r);
+    excitation_tables(pg, r);
+}
+
+/// Shaft elements, structural damping and discs.
+fn shaft_tables(pg: &mut Page, r: &Rig) {
     let x = r.rotor.node_positions();
     pg.el("h3", "Shaft elements");
     let rows: Vec<Vec<Cell>> = r
@@ -91,6 +99,10 @@ pub(super) fn rig_section(pg: &mut Page, input: &ReportInput) {
         ],
         &rows,
     );
+}
+
+/// AMB axes and linear bearings.
+fn bearing_tables(pg: &mut Page, r: &Rig) {
     pg.el("h3", "Bearings");
     let mut amb = Vec::new();
     let mut lin = Vec::new();
@@ -155,6 +167,10 @@ pub(super) fn rig_section(pg: &mut Page, input: &ReportInput) {
             &lin,
         );
     }
+}
+
+/// Operating speed, noise and unbalances.
+fn excitation_tables(pg: &mut Page, r: &Rig) {
     pg.el("h3", "Operation and excitation");
     let nz = &r.excitation.noise;
     pg.table(
