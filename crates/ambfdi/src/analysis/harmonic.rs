@@ -15,13 +15,14 @@ use crate::rotor::DofMap;
 /// balanced system: `(j w I - A_b) X_b = D^-1 B F`, `X = D X_b`.
 ///
 /// # Errors
-/// [`AnalysisError::Linalg`] when `j omega` is an eigenvalue of A (resonance of an undamped system).
+/// [`AnalysisError::SingularAtFrequency`] when `j omega` is an eigenvalue of A (resonance of an
+/// undamped system).
 pub fn harmonic_state(
     cl: &ClosedLoop,
     forces: &DVector<Complex<f64>>,
     omega: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
-    let (ab, bal) = balance(&cl.a).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
     harmonic_state_balanced(&ab, &bal, cl, forces, omega)
 }
 
@@ -38,19 +39,19 @@ pub fn harmonic_state_balanced(
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
     crate::linalg::sequential();
     let n = ab.nrows();
-    if forces.len() != cl.n_dof {
+    if forces.len() != cl.n_dof() {
         return Err(AnalysisError::Settings(format!(
             "force vector has {} entries, the rotor has {} DOF",
             forces.len(),
-            cl.n_dof
+            cl.n_dof()
         )));
     }
     // B F, then D^-1 (B F).
     let mut rhs = DVector::from_element(n, Complex::new(0.0, 0.0));
     for i in 0..n {
         let mut s = Complex::new(0.0, 0.0);
-        for j in 0..cl.n_dof {
-            let b = cl.b[(i, j)];
+        for j in 0..cl.n_dof() {
+            let b = cl.b()[(i, j)];
             if b != 0.0 {
                 s += forces[j] * b;
             }
@@ -71,9 +72,7 @@ pub fn harmonic_state_balanced(
     lu.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
     let out = DVector::from_fn(n, |i, _| x[(i, 0)] * bal.scale[i]);
     if out.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
-        return Err(AnalysisError::Linalg(format!(
-            "(j Omega I - A) is singular at Omega = {omega} rad/s"
-        )));
+        return Err(AnalysisError::SingularAtFrequency { omega });
     }
     Ok(out)
 }
@@ -88,7 +87,7 @@ pub fn unbalance_response(
     omega: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
     let map = DofMap {
-        n_nodes: cl.n_dof / 4,
+        n_nodes: cl.n_dof() / 4,
     };
     harmonic_state(cl, &unbalance_forces(map, unbalances, omega), omega)
 }
@@ -115,7 +114,7 @@ pub struct UnbalanceSweep {
 /// Unbalance response versus speed at the named states (in parallel over speeds).
 ///
 /// # Errors
-/// An unknown label, or any failure of [`unbalance_response`].
+/// [`AnalysisError::NoSuchState`] for an unknown label, or any failure of [`unbalance_response`].
 pub fn unbalance_sweep(
     rig: &crate::rig::Rig,
     labels: &[String],
@@ -131,7 +130,7 @@ pub fn unbalance_sweep(
                 .iter()
                 .map(|l| {
                     cl.state_index(l)
-                        .ok_or_else(|| AnalysisError::Settings(format!("no state `{l}`")))
+                        .ok_or_else(|| AnalysisError::NoSuchState(l.clone()))
                 })
                 .collect();
             let idx = idx?;

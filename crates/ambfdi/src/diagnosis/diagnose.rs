@@ -183,7 +183,8 @@ fn data_problems(detector: &Detector, evidence: &Evidence) -> Vec<DataProblem> {
             continue;
         }
         // The injected test signal is a known periodic signal with exact repeats; only its level is checked.
-        let is_test_signal = c.label.starts_with("d_");
+        let is_test_signal = crate::simulation::ChannelKind::of(&c.label)
+            == Some(crate::simulation::ChannelKind::TestSignal);
         if c.max == c.min {
             v.push(DataProblem::Dead {
                 channel: c.label.clone(),

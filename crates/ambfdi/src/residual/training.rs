@@ -168,7 +168,7 @@ impl TrainingSet {
     /// Inputs and targets of a network.
     ///
     /// # Errors
-    /// [`ResidualError::Spec`] when the set lacks a correlation of the network.
+    /// [`ResidualError::MissingCorrelation`] when the set lacks a correlation of the network.
     pub fn network_data(
         &self,
         spec: &NetworkSpec,
@@ -178,13 +178,13 @@ impl TrainingSet {
             .iter()
             .map(|c| {
                 self.column(c)
-                    .ok_or_else(|| ResidualError::Spec(format!("training set lacks {c}")))
+                    .ok_or_else(|| ResidualError::MissingCorrelation(c.clone()))
             })
             .collect();
         let cols = cols?;
         let out = self
             .column(&spec.output)
-            .ok_or_else(|| ResidualError::Spec(format!("training set lacks {}", spec.output)))?;
+            .ok_or_else(|| ResidualError::MissingCorrelation(spec.output.clone()))?;
         let x = self
             .rows
             .iter()
@@ -249,7 +249,7 @@ pub fn analytic_correlations(
     signals: &[TestSignal],
 ) -> Result<(DMatrix<f64>, nalgebra::DVector<nalgebra::Complex<f64>>), ResidualError> {
     cl.require_stable()?;
-    let x = unbalance_response(cl, unbalances, cl.speed)?;
+    let x = unbalance_response(cl, unbalances, cl.speed())?;
     let mut p = harmonic_correlation(&x);
     if !signals.is_empty() {
         p += crate::analysis::injection_correlation(cl, signals)?;
@@ -316,11 +316,11 @@ pub fn correlation_set(
     unbalances: &[Unbalance],
 ) -> CorrelationSet {
     let map = crate::rotor::DofMap {
-        n_nodes: cl.n_dof / 4,
+        n_nodes: cl.n_dof() / 4,
     };
-    let f = crate::excitation::unbalance_forces(map, unbalances, cl.speed);
+    let f = crate::excitation::unbalance_forces(map, unbalances, cl.speed());
     let x = &cov.x_harmonic;
-    let s = DMatrix::from_fn(cl.n_dof, cl.n_states(), |m, l| {
+    let s = DMatrix::from_fn(cl.n_dof(), cl.n_states(), |m, l| {
         0.5 * (f[m] * x[l].conj()).re
     });
     CorrelationSet {

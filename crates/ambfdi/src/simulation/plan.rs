@@ -99,7 +99,8 @@ impl SimulationPlan {
     /// (`i = kp (u + d)`, d held over each sample: `x_{k+1} = Phi x_k + Gamma_d d_k`).
     ///
     /// # Errors
-    /// As [`SimulationPlan::new`]; a signal on an axis that is not an AMB axis, or at another rate.
+    /// As [`SimulationPlan::new`]; a signal on an axis that is not an AMB axis
+    /// ([`SimulationError::SignalAxis`]), or at another rate ([`SimulationError::SignalRate`]).
     pub fn with_injection(
         cl: &ClosedLoop,
         excitation: &Excitation,
@@ -119,16 +120,17 @@ impl SimulationPlan {
         let injected: Vec<crate::bearing::AxisId> = signals.iter().map(|s| s.axis).collect();
         for s in signals {
             if (s.rate_hz - rate_hz).abs() > 1e-9 * rate_hz {
-                return Err(SimulationError::Settings(format!(
-                    "the test signal of {} is designed for {} Hz, the simulation runs at {rate_hz} Hz",
-                    s.axis, s.rate_hz
-                )));
+                return Err(SimulationError::SignalRate {
+                    axis: s.axis,
+                    signal_hz: s.rate_hz,
+                    rate_hz,
+                });
             }
         }
         let channels = build_channels_injected(cl, labels, view, &injected)?;
         let w = excitation.noise.intensity();
         let q = noise_input(cl, w);
-        let disc = Discretisation::new(&cl.a, &q, h)?;
+        let disc = Discretisation::new(cl.a(), &q, h)?;
         let basis = ModalBasis::new(&disc.a_b)?;
         let d = &disc.balancing.scale;
         let mut c_b = DMatrix::zeros(channels.len(), n);
@@ -160,7 +162,7 @@ impl SimulationPlan {
         } else {
             1.0
         };
-        let x = unbalance_response(cl, &excitation.unbalances, cl.speed)?;
+        let x = unbalance_response(cl, &excitation.unbalances, cl.speed())?;
         let harmonic = channels
             .iter()
             .map(|ch| ch.weights.iter().map(|&(i, wgt)| x[i] * wgt).sum())
@@ -168,12 +170,7 @@ impl SimulationPlan {
         // Known inputs: Gamma_d = int_0^h e^{A_b s} ds D^-1 b_d for each injected axis.
         let mut b_d = DMatrix::zeros(n, signals.len());
         for (j, s) in signals.iter().enumerate() {
-            let ax = cl.axis(s.axis).ok_or_else(|| {
-                SimulationError::Settings(format!(
-                    "test signal on `{}`, which is not an AMB axis",
-                    s.axis
-                ))
-            })?;
+            let ax = cl.axis(s.axis).ok_or(SimulationError::SignalAxis(s.axis))?;
             let col = cl.command_input(ax);
             for i in 0..n {
                 b_d[(i, j)] = col[i] / d[i];
@@ -214,7 +211,7 @@ impl SimulationPlan {
             qd_factor_b,
             c_b,
             harmonic,
-            omega: cl.speed,
+            omega: cl.speed(),
             info,
             signals: signals.to_vec(),
             gamma_b,

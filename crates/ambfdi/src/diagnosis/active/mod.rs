@@ -18,7 +18,7 @@ use crate::bearing::AxisId;
 use crate::correlation::LineSpectrumSink;
 use crate::fault::{Fault, FaultKind};
 use crate::residual::active::{AxisFit, LineModel, LineNoise, active_channels};
-use crate::simulation::View;
+use crate::simulation::{ChannelKind, View};
 
 /// Decision settings of active diagnosis.
 ///
@@ -179,7 +179,7 @@ impl ActiveDetector {
     pub fn required_channels(&self) -> Vec<String> {
         self.channels()
             .into_iter()
-            .filter(|c| !c.starts_with("i_"))
+            .filter(|c| ChannelKind::of(c) != Some(ChannelKind::CoilCurrent))
             .collect()
     }
 
