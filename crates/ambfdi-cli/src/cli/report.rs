@@ -16,7 +16,7 @@ use crate::report::{
 };
 use ambfdi::config::{self, RigConfig};
 use ambfdi::diagnosis::{Detector, diagnose, train_detector};
-use ambfdi::record::{ReadOptions, read_csv};
+use ambfdi::record::{ReadOptions, read_samples};
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{SampleSink, SimulationError, VecSink};
 use ambfdi::study::StudyResult;
@@ -88,7 +88,7 @@ fn record_section(
             limit: ((seconds * rate).round() as usize).max(2),
             kept: VecSink::default(),
         };
-        read_csv(data, Some(&labels), &mut sink)?;
+        read_samples(data, Some(&labels), &mut sink)?;
         (
             Some(trace_from_sink(
                 &format!("record {name}"),

@@ -12,7 +12,9 @@ use super::progress::bar;
 use ambfdi::analysis::covariance;
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
-use ambfdi::record::{CsvInfo, CsvWriter, metadata_path, read_csv, read_csv_header, write_atomic};
+use ambfdi::record::{
+    CsvWriter, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
+};
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
     ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
@@ -247,7 +249,7 @@ impl SampleSink for WindowBuffer {
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     let path: &Path = &a.data;
-    let header = read_csv_header(path)?;
+    let header = read_header(path)?.labels;
     let labels: Vec<String> = match a.channels.as_deref() {
         None => header.clone(),
         Some(list) => list.split(',').map(|s| s.trim().to_string()).collect(),
@@ -276,9 +278,9 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     };
     let info = if a.max_lag.is_some() {
         let mut fan = FanOut(vec![&mut acc, &mut buf]);
-        read_csv(path, Some(&labels), &mut fan)?
+        read_samples(path, Some(&labels), &mut fan)?
     } else {
-        read_csv(path, Some(&labels), &mut acc)?
+        read_samples(path, Some(&labels), &mut acc)?
     };
     acc.finish();
     if acc.windows.is_empty() {
@@ -336,7 +338,7 @@ fn lag_pairs(spec: Option<&str>, labels: &[String]) -> Result<Vec<(usize, usize)
 struct Correlated {
     labels: Vec<String>,
     pairs: Vec<(usize, usize)>,
-    info: CsvInfo,
+    info: SampleInfo,
     window: u64,
     acc: WindowedCorrelation,
     buf: WindowBuffer,

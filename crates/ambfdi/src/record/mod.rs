@@ -1,13 +1,21 @@
 //! Records: the time-series CSV format (`t,<channel labels>`), its metadata sidecar, atomic writes,
 //! and [`Record::read`], which reduces a file to the evidence a detector diagnoses.
 
-mod csv_in;
 mod csv_out;
+mod csv_source;
+mod native;
+mod open;
 mod read;
+mod source;
 
-pub use csv_in::{CsvInfo, CsvProbe, probe_csv, read_csv, read_csv_header};
 pub use csv_out::{CsvWriter, metadata_path, write_atomic};
+pub use csv_source::CsvSource;
+pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
+pub use open::open_source;
 pub use read::{ReadNote, ReadOptions, Record, Sidecar};
+pub use source::{
+    BLOCK_ROWS, Block, Flow, RecordSource, TimeBase, Timeline, probe_rate, stream_samples,
+};
 
 /// Errors reading a record for a detector.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +52,14 @@ pub enum IoError {
         /// 1-based line.
         line: u64,
         /// What is wrong.
+        message: String,
+    },
+    /// Bad content, with its place in the message.
+    #[error("{path}: {message}")]
+    Content {
+        /// The file.
+        path: String,
+        /// What is wrong, and where.
         message: String,
     },
     /// A consumer of the data failed.

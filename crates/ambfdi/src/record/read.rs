@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::csv_in::{probe_csv, read_csv};
 use super::csv_out::metadata_path;
+use super::native::{read_header, read_samples};
 use super::{IoError, RecordError};
 use crate::diagnosis::{Detector, Evidence, EvidenceSettings, EvidenceSink};
 use crate::simulation::View;
@@ -194,7 +194,7 @@ impl Record {
                 used: view,
             });
         }
-        let probe = probe_csv(path)?;
+        let probe = read_header(path)?;
         let rate = detector.calibration.rate_hz;
         if ((probe.rate_hz - rate) / rate).abs() > 1e-6 {
             return Err(RecordError::Content {
@@ -216,7 +216,7 @@ impl Record {
         };
         let mut sink = EvidenceSink::new(detector, &probe.labels, settings).map_err(named)?;
         let columns = sink.labels().to_vec();
-        let info = read_csv(path, Some(&columns), &mut sink)?;
+        let info = read_samples(path, Some(&columns), &mut sink)?;
         let evidence = sink.finish();
         if evidence.windows.rows.is_empty() {
             return Err(RecordError::Content {
