@@ -5,13 +5,15 @@ mod csv_out;
 mod csv_source;
 mod native;
 mod open;
+mod output;
 mod read;
 mod source;
 
-pub use csv_out::{CsvWriter, metadata_path, write_atomic};
+pub use csv_out::{CsvWriter, metadata_path};
 pub use csv_source::CsvSource;
 pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
 pub use open::open_source;
+pub use output::{OutputFile, write_atomic};
 pub use read::{ReadNote, ReadOptions, Record, Sidecar};
 pub use source::{
     BLOCK_ROWS, Block, Flow, RecordSource, TimeBase, Timeline, probe_rate, stream_samples,
