@@ -69,6 +69,9 @@ pub struct ReportArgs {
     /// Window length (s) for the record; the calibration window when absent.
     #[arg(long, allow_negative_numbers = true, value_name = "S")]
     pub window: Option<f64>,
+    /// A channel map for the record of --data (see `detect --map`).
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
     /// Seed of the short simulations shown (and of the training, when one is trained).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -127,9 +130,18 @@ pub struct DetectArgs {
     /// Window length (s); the calibration window when absent.
     #[arg(long, allow_negative_numbers = true, value_name = "S")]
     pub window: Option<f64>,
-    /// Running speed of the record (rpm); default: the record's sidecar's, else the detector rig's.
+    /// Running speed of the record (rpm); default: the map's keyphasor or speed column, else the
+    /// record's sidecar's, else the detector rig's.
     #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
     pub speed: Option<f64>,
+    /// A channel map (TOML): which column is which physical signal, in which unit; the record is
+    /// then in the sensor view, and the detector's signals are derived from it.
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
+    /// Exit with the verdict: 0 healthy, 1 fault, 3 ambiguous, 4 inconclusive, 5 out of
+    /// envelope, 6 unusable record (errors stay 2).
+    #[arg(long)]
+    pub exit_status: bool,
     /// Check the detector against this rig file.
     #[arg(long, value_name = "FILE")]
     pub config: Option<std::path::PathBuf>,
@@ -219,6 +231,14 @@ pub struct SimulateArgs {
     pub faults: Vec<String>,
     #[command(flatten)]
     pub inject: InjectArgs,
+    /// Write the record as a real machine's logger would: sensor outputs (V, the sensor view),
+    /// coil currents (mA), test signals (V), probes (um), a keyphasor (V) and a time column (s),
+    /// with the channel map that reads it (see --map).
+    #[arg(long)]
+    pub physical: bool,
+    /// With --physical: where to write the channel map (default: `F.map.toml` beside the record).
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
     /// Output CSV file (a `.meta.json` sidecar is written beside it).
     #[arg(long, value_name = "F.csv")]
     pub out: std::path::PathBuf,
@@ -227,9 +247,12 @@ pub struct SimulateArgs {
 /// `ambfdi correlate`.
 #[derive(Debug, Args)]
 pub struct CorrelateArgs {
-    /// The CSV record (header `t,<channels>`).
+    /// The record (native layout `t,<channels>`, or any columns with --map).
     #[arg(long, value_name = "F.csv")]
     pub data: std::path::PathBuf,
+    /// A channel map: the record's signals are then the map's, in SI units.
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
     /// Window length (s).
     #[arg(
         long,

@@ -204,7 +204,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     let size = std::fs::metadata(&csv)?.len();
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs, 40_000)?;
     let t0 = Instant::now();
-    ambfdi::record::read_samples(&csv, Some(&labels), &mut acc)?;
+    ambfdi::record::read_samples(&csv, None, Some(&labels), &mut acc)?;
     let dt = secs(t0);
     let _ = std::fs::remove_dir_all(&dir);
     row(

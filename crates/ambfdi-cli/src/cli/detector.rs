@@ -12,7 +12,7 @@ use super::progress::bar;
 use super::signals::view_arg;
 use ambfdi::bearing::AxisId;
 use ambfdi::diagnosis::{Detector, Stage, diagnose, train_detector};
-use ambfdi::record::{ReadOptions, Record, write_atomic};
+use ambfdi::record::{ChannelMap, ReadOptions, Record, write_atomic};
 use ambfdi::residual::{AxisEquations, MeasurementSet, Status, paper_networks, quantity_label};
 use ambfdi::simulation::View;
 
@@ -267,7 +267,28 @@ pub fn read_record(d: &Detector, data: &Path, options: &ReadOptions) -> Result<R
     Ok(record)
 }
 
-pub fn detect_cmd(a: DetectArgs) -> Result<()> {
+/// `--map`, loaded.
+pub fn map_option(p: &Option<std::path::PathBuf>) -> Result<Option<ChannelMap>> {
+    p.as_deref()
+        .map(ChannelMap::load)
+        .transpose()
+        .map_err(Into::into)
+}
+
+/// The exit code of a verdict for `detect --exit-status` (errors exit 2).
+pub fn exit_code(s: ambfdi::diagnosis::Status) -> u8 {
+    use ambfdi::diagnosis::Status as S;
+    match s {
+        S::Healthy => 0,
+        S::Fault => 1,
+        S::Ambiguous => 3,
+        S::Inconclusive => 4,
+        S::OutOfEnvelope => 5,
+        S::Unusable => 6,
+    }
+}
+
+pub fn detect_cmd(a: DetectArgs) -> Result<u8> {
     let d = load_detector(&a.detector)?;
     if let Some(c) = &a.config {
         let cfg = ambfdi::config::load(Some(c))?;
@@ -286,12 +307,18 @@ pub fn detect_cmd(a: DetectArgs) -> Result<()> {
         view: view_option(&a.view)?,
         window_s: window_option(a.window)?,
         speed_rpm: speed_option(a.speed)?,
+        map: map_option(&a.map)?,
     };
     let record = read_record(&d, &a.data, &options)?;
     let diagnosis = diagnose(&d, &record)?;
+    let code = if a.exit_status {
+        exit_code(diagnosis.status)
+    } else {
+        0
+    };
     if a.json {
         print!("{}", json_text(&diagnosis_json(&diagnosis)));
-        return Ok(());
+        return Ok(code);
     }
     let r = &diagnosis.record;
     println!(
@@ -324,5 +351,5 @@ pub fn detect_cmd(a: DetectArgs) -> Result<()> {
         println!("{act}");
     }
     println!("\n{diagnosis}");
-    Ok(())
+    Ok(code)
 }

@@ -24,7 +24,7 @@ pub fn main() -> std::process::ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+        Ok(code) => std::process::ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::ExitCode::from(2)
@@ -32,21 +32,23 @@ pub fn main() -> std::process::ExitCode {
     }
 }
 
-/// Parse the command line and run the subcommand.
-pub fn run() -> Result<()> {
+/// Parse the command line and run the subcommand; the exit code (0, or the verdict of
+/// `detect --exit-status`).
+pub fn run() -> Result<u8> {
     let cli = Cli::parse();
+    let done = |r: Result<()>| r.map(|()| 0);
     match cli.command {
-        Command::Rig(a) => model::rig(a),
-        Command::Model(a) => model::model(a),
-        Command::Campbell(a) => model::campbell(a),
-        Command::Covariance(a) => signals::covariance_cmd(a),
-        Command::Simulate(a) => signals::simulate_cmd(a),
-        Command::Correlate(a) => signals::correlate_cmd(a),
-        Command::Train(a) => detector::train_cmd(a),
-        Command::Equations(a) => detector::equations_cmd(a),
+        Command::Rig(a) => done(model::rig(a)),
+        Command::Model(a) => done(model::model(a)),
+        Command::Campbell(a) => done(model::campbell(a)),
+        Command::Covariance(a) => done(signals::covariance_cmd(a)),
+        Command::Simulate(a) => done(signals::simulate_cmd(a)),
+        Command::Correlate(a) => done(signals::correlate_cmd(a)),
+        Command::Train(a) => done(detector::train_cmd(a)),
+        Command::Equations(a) => done(detector::equations_cmd(a)),
         Command::Detect(a) => detector::detect_cmd(a),
-        Command::Reproduce(a) => study::reproduce_cmd(a),
-        Command::Bench(a) => bench::bench_cmd(a),
-        Command::Report(a) => report::report_cmd(a),
+        Command::Reproduce(a) => done(study::reproduce_cmd(a)),
+        Command::Bench(a) => done(bench::bench_cmd(a)),
+        Command::Report(a) => done(report::report_cmd(a)),
     }
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use super::args::ReportArgs;
-use super::detector::{load_detector, read_record, view_option, window_option};
+use super::detector::{load_detector, map_option, read_record, view_option, window_option};
 use super::model::load;
 use super::progress::bar;
 use crate::report::{
@@ -88,7 +88,7 @@ fn record_section(
             limit: ((seconds * rate).round() as usize).max(2),
             kept: VecSink::default(),
         };
-        read_samples(data, Some(&labels), &mut sink)?;
+        read_samples(data, options.map.as_ref(), Some(&labels), &mut sink)?;
         (
             Some(trace_from_sink(
                 &format!("record {name}"),
@@ -194,6 +194,7 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
         view,
         window_s: window_option(a.window)?,
         speed_rpm: None,
+        map: map_option(&a.map)?,
     };
     let record = match &a.data {
         Some(p) => Some(record_section(

@@ -13,7 +13,7 @@ use ambfdi::analysis::covariance;
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
 use ambfdi::record::{
-    CsvWriter, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
+    CsvWriter, PhysicalLayout, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
 };
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
@@ -172,6 +172,12 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
             );
         }
     }
+    if a.physical {
+        return simulate_physical(&a, &cfg, &rig, &base, design.as_ref(), n, &faults);
+    }
+    if a.map.is_some() {
+        bail!("--map applies with --physical (it names where the channel map is written)");
+    }
     let mut csv = CsvWriter::create(&a.out, &labels)?;
     let pb = bar(n, "simulate");
     run(
@@ -230,6 +236,93 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// `simulate --physical`: the record as a logger writes it, its channel map and its sidecar.
+fn simulate_physical(
+    a: &SimulateArgs,
+    cfg: &RigConfig,
+    rig: &Rig,
+    base: &Rig,
+    design: Option<&ambfdi::analysis::InjectionDesign>,
+    n: u64,
+    faults: &[ambfdi::fault::Fault],
+) -> Result<()> {
+    if a.channels.is_some() {
+        bail!("--channels does not apply with --physical (it writes what a machine logs)");
+    }
+    let cl = rig.closed_loop()?;
+    let injected: Vec<ambfdi::bearing::AxisId> = design
+        .map(|d| d.signals.iter().map(|s| s.axis).collect())
+        .unwrap_or_default();
+    let probes = ambfdi::config::detector_settings(cfg)?.measured_extra;
+    let layout = PhysicalLayout::of(&cl, &injected, &probes);
+    let signals = design.map(|d| d.signals.clone()).unwrap_or_default();
+    let plan = SimulationPlan::with_injection(
+        &cl,
+        &rig.excitation,
+        &layout.signals(),
+        View::Sensor,
+        a.rate,
+        &signals,
+    )?;
+    let map_path = a.map.clone().unwrap_or_else(|| {
+        let stem = a
+            .out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "record".into());
+        a.out.with_file_name(format!("{stem}.map.toml"))
+    });
+    let mut w = layout.writer(&a.out, rig.speed)?;
+    let pb = bar(n, "simulate");
+    run(
+        &plan,
+        RunOptions {
+            seed: a.seed,
+            n_samples: n,
+            stationary_start: true,
+        },
+        &mut w,
+        &mut |k| pb.set_position(k),
+    )?;
+    pb.finish_and_clear();
+    w.finish()?;
+    write_atomic(&map_path, layout.map_text().as_bytes())?;
+    let mut columns: Vec<String> = layout.columns.iter().map(|c| c.column.clone()).collect();
+    columns.push(layout.keyphasor.clone());
+    let meta = json!({
+        "tool": "ambfdi",
+        "version": env!("CARGO_PKG_VERSION"),
+        "data": a.out.file_name().map(|f| f.to_string_lossy().into_owned()),
+        "map": map_path.file_name().map(|f| f.to_string_lossy().into_owned()),
+        "rate_hz": a.rate,
+        "samples": n,
+        "duration_s": n as f64 / a.rate,
+        "seed": a.seed,
+        "view": "sensor",
+        "channels": columns,
+        "rig": {
+            "name": rig.name,
+            "source": cfg.source_name,
+            "hash": base.hash(),
+            "speed_rpm": rig.speed_rpm(),
+        },
+        "faults": faults.iter().map(|f| f.to_grammar()).collect::<Vec<_>>(),
+        "plan": plan.info,
+    });
+    write_atomic(&metadata_path(&a.out), json_text(&meta).as_bytes())?;
+    eprintln!(
+        "wrote {} ({} samples at {} Hz, {} columns as a logger writes them, seed {}), its channel map {} and {}",
+        a.out.display(),
+        n,
+        a.rate,
+        columns.len() + 1,
+        a.seed,
+        map_path.display(),
+        metadata_path(&a.out).display()
+    );
+    Ok(())
+}
+
 /// Keeps the selected channels of every sample of a window for lagged correlations.
 struct WindowBuffer {
     window: u64,
@@ -249,7 +342,9 @@ impl SampleSink for WindowBuffer {
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     let path: &Path = &a.data;
-    let header = read_header(path)?.labels;
+    let map = super::detector::map_option(&a.map)?;
+    let head = read_header(path, map.as_ref())?;
+    let header = head.labels.clone();
     let labels: Vec<String> = match a.channels.as_deref() {
         None => header.clone(),
         Some(list) => list.split(',').map(|s| s.trim().to_string()).collect(),
@@ -261,7 +356,7 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
         );
     }
     let pairs = WindowedCorrelation::all_pairs(labels.len());
-    let rate = probe_rate(path)?;
+    let rate = head.rate_hz;
     let window = (a.window * rate).round() as u64;
     if window < 1 {
         bail!(
@@ -278,9 +373,9 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     };
     let info = if a.max_lag.is_some() {
         let mut fan = FanOut(vec![&mut acc, &mut buf]);
-        read_samples(path, Some(&labels), &mut fan)?
+        read_samples(path, map.as_ref(), Some(&labels), &mut fan)?
     } else {
-        read_samples(path, Some(&labels), &mut acc)?
+        read_samples(path, map.as_ref(), Some(&labels), &mut acc)?
     };
     acc.finish();
     if acc.windows.is_empty() {
@@ -446,37 +541,4 @@ impl Correlated {
             }
         }
     }
-}
-
-/// The sample rate of a CSV file from its first two rows.
-fn probe_rate(path: &Path) -> Result<f64> {
-    use std::io::BufRead;
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut lines = std::io::BufReader::new(f).lines();
-    let _ = lines.next();
-    let mut times = Vec::new();
-    for (i, l) in lines.take(2).enumerate() {
-        let l = l?;
-        let t: f64 = l
-            .split(',')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .parse()
-            .with_context(|| {
-                format!(
-                    "{}, line {}: the time is not a number",
-                    path.display(),
-                    i + 2
-                )
-            })?;
-        times.push(t);
-    }
-    if times.len() < 2 || times[1] <= times[0] {
-        bail!(
-            "{}: at least two samples with increasing time are needed",
-            path.display()
-        );
-    }
-    Ok(1.0 / (times[1] - times[0]))
 }

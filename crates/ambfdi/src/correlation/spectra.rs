@@ -172,6 +172,14 @@ impl LineSpectrumSink {
 }
 
 impl SampleSink for LineSpectrumSink {
+    fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        // A period that spans the break is dropped; the next starts after it (any whole period
+        // of a periodic test signal holds its lines, whatever its phase).
+        self.start += self.fill as u64;
+        self.fill = 0;
+        Ok(())
+    }
+
     fn accept(&mut self, _k: u64, _t: f64, y: &[f64]) -> Result<(), SimulationError> {
         for (c, v) in y.iter().enumerate() {
             self.buffer[c][self.fill] = *v;

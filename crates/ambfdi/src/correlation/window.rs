@@ -110,7 +110,8 @@ impl WindowedCorrelation {
 
     /// Finish the stream: the incomplete last window is discarded and counted in `leftover`.
     pub fn finish(&mut self) {
-        self.leftover = self.count;
+        self.leftover += self.count;
+        self.count = 0;
     }
 
     /// The value of pair `p` in every complete window.
@@ -120,6 +121,15 @@ impl WindowedCorrelation {
 }
 
 impl SampleSink for WindowedCorrelation {
+    fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        // The incomplete window ends at the break; its samples are counted as left over.
+        self.leftover += self.count;
+        self.start += self.count;
+        self.count = 0;
+        self.sums.iter_mut().for_each(|s| *s = 0.0);
+        Ok(())
+    }
+
     fn accept(&mut self, _k: u64, _t: f64, y: &[f64]) -> Result<(), SimulationError> {
         for (s, &(a, b)) in self.sums.iter_mut().zip(self.pairs.iter()) {
             *s += y[a] * y[b];

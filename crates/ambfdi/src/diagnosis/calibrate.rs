@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::DiagnosisError;
 use super::detector::{Calibration, CalibrationRecord};
 use super::msd::{WindowValues, network_msd};
-use super::record::{RecordSettings, simulate_windows_with};
+use super::record::{RecordSettings, simulate_windows_derived};
 use super::signature::analytic_values;
 use crate::excitation::{TestSignal, Unbalance};
 use crate::residual::{CorrRef, TrainedNetwork};
@@ -178,7 +178,7 @@ pub fn healthy_records(
             r.excitation.noise = r.excitation.noise.at_level(*noise);
             r.excitation.unbalances = unb.clone();
             let seed = record_seed(settings.seed, purpose, i);
-            let values = simulate_windows_with(
+            let values = simulate_windows_derived(
                 &r,
                 correlations,
                 &RecordSettings {

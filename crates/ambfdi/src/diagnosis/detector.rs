@@ -236,6 +236,22 @@ impl Detector {
         self.training.speed_range(&self.rig)
     }
 
+    /// The lowest sample rate (Hz) at which a record resolves what the detector reads: four times
+    /// its highest test line (so the lines sit well below the Nyquist frequency and the replayed
+    /// controller and the velocity stencil stay within their `(w h)^4` error at them), and at
+    /// least 2 kHz for the passive networks.
+    pub fn min_rate_hz(&self) -> f64 {
+        let top = self
+            .active
+            .as_ref()
+            .and_then(|a| {
+                let period_s = a.design.period as f64 / a.design.rate_hz;
+                a.bins.iter().max().map(|m| *m as f64 / period_s)
+            })
+            .unwrap_or(0.0);
+        (4.0 * top).max(2000.0)
+    }
+
     /// Every channel a record should hold: the networks' and the test-signal rows'.
     pub fn record_channels(&self) -> Vec<String> {
         let mut v = self.channels();

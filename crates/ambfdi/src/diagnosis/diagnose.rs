@@ -199,6 +199,16 @@ fn data_problems(detector: &Detector, evidence: &Evidence) -> Vec<DataProblem> {
             });
             continue;
         }
+        if let Some(gap) = air_gap(detector, &c.label)
+            && c.rms > gap
+        {
+            v.push(DataProblem::BeyondAirGap {
+                channel: c.label.clone(),
+                rms: c.rms,
+                air_gap: gap,
+            });
+            continue;
+        }
         if let Some(&expected) = detector.expected_rms.get(&c.label)
             && expected > 0.0
         {
@@ -213,6 +223,17 @@ fn data_problems(detector: &Detector, evidence: &Evidence) -> Vec<DataProblem> {
         }
     }
     v
+}
+
+/// The air gap of the AMB axis a displacement channel (`z1`) belongs to.
+fn air_gap(detector: &Detector, label: &str) -> Option<f64> {
+    let axis = AxisId::parse(label)?;
+    detector.rig.bearings.iter().find_map(|b| match b {
+        crate::bearing::Bearing::Magnetic(m) if m.node == axis.node => {
+            Some(m.axis(axis.direction).air_gap)
+        }
+        _ => None,
+    })
 }
 
 /// Networks whose MSD is not a finite number.

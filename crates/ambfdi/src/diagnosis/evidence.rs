@@ -165,8 +165,10 @@ pub struct Evidence {
     pub settings: EvidenceSettings,
     /// Samples read.
     pub samples: u64,
-    /// Samples after the last whole window (not used).
+    /// Samples after the last whole window, or before a break, that no window used.
     pub leftover_samples: u64,
+    /// Breaks in the record (gaps, dropped samples): each ended the window it fell in.
+    pub breaks: u64,
     /// Windowed correlations of the networks' signals.
     pub windows: WindowValues,
     /// Line spectra for the test-signal rows, when the detector has them.
@@ -190,6 +192,7 @@ pub struct EvidenceSink {
     spectra: Option<LineSpectrumSink>,
     stats: Vec<Running>,
     samples: u64,
+    breaks: u64,
     correlations: Vec<crate::residual::CorrRef>,
 }
 
@@ -256,10 +259,10 @@ impl EvidenceSink {
             .speed_rpm
             .map(crate::rig::rpm_to_rad_s)
             .unwrap_or(detector.rig.speed);
-        let spectra = detector
-            .active
-            .as_ref()
-            .map(|ad| ad.sink(labels.clone(), speed));
+        let spectra = match &detector.active {
+            Some(ad) => Some(ad.sink(labels.clone(), settings.rate_hz, speed)?),
+            None => None,
+        };
         Ok(EvidenceSink {
             settings,
             stats: vec![Running::new(); labels.len()],
@@ -267,6 +270,7 @@ impl EvidenceSink {
             correlation,
             spectra,
             samples: 0,
+            breaks: 0,
             correlations: corrs,
         })
     }
@@ -287,6 +291,7 @@ impl EvidenceSink {
         Evidence {
             settings: self.settings,
             samples: self.samples,
+            breaks: self.breaks,
             leftover_samples: self.correlation.leftover,
             windows: WindowValues {
                 correlations: self.correlations,
@@ -309,6 +314,15 @@ impl EvidenceSink {
 }
 
 impl SampleSink for EvidenceSink {
+    fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        self.breaks += 1;
+        self.correlation.discontinuity()?;
+        if let Some(s) = self.spectra.as_mut() {
+            s.discontinuity()?;
+        }
+        Ok(())
+    }
+
     fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
         for (s, v) in self.stats.iter_mut().zip(y.iter()) {
             s.push(*v);

@@ -31,7 +31,10 @@ pub use merge::{Merged, merge};
 pub use msd::{NetworkMsd, WindowValues, network_msd};
 pub use outcome::{Diagnosis, RecordSummary};
 pub use passive::{PassiveEvidence, passive, t975};
-pub use record::{RecordSettings, simulate_evidence, simulate_windows, simulate_windows_with};
+pub use record::{
+    RecordSettings, simulate_evidence, simulate_windows, simulate_windows_derived,
+    simulate_windows_with,
+};
 pub use signature::{
     POSSIBLE, STRONG, SignatureEntry, SignatureTable, TEST_AMPLIFIER_GAIN, TEST_BIAS_CURRENT,
     TEST_SENSOR_GAIN, TEST_SHAFT_STIFFNESS, analytic_msd, analytic_values, candidate_faults,

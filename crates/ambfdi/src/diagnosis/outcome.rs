@@ -120,16 +120,28 @@ impl fmt::Display for Diagnosis {
                 " The residuals in use cannot see {} faults at any location, so this verdict does not rule them out",
                 kinds.join(" or ")
             )?;
-            let remedies: Vec<String> = self
-                .blind_spots
-                .iter()
-                .filter(|b| b.remedy != Remedy::None)
-                .map(|b| format!("for {}: {}", b.kind.words(), b.remedy))
-                .collect();
-            if !remedies.is_empty() {
-                write!(f, " ({})", remedies.join("; "))?;
-            }
             write!(f, ".")?;
+            let mut remedies: Vec<(Remedy, Vec<&str>)> = Vec::new();
+            for b in self.blind_spots.iter().filter(|b| b.remedy != Remedy::None) {
+                match remedies.iter_mut().find(|(r, _)| *r == b.remedy) {
+                    Some((_, kinds)) => kinds.push(b.kind.words()),
+                    None => remedies.push((b.remedy, vec![b.kind.words()])),
+                }
+            }
+            for (r, kinds) in remedies {
+                let s = r.to_string();
+                let mut c = s.chars();
+                let first = c
+                    .next()
+                    .map(|x| x.to_uppercase().to_string())
+                    .unwrap_or_default();
+                write!(
+                    f,
+                    " To see {} faults: {first}{}.",
+                    kinds.join(", "),
+                    c.as_str()
+                )?;
+            }
         }
         if self.status != Status::Unusable && !self.data_problems.is_empty() {
             write!(f, " Data: {}.", list(&self.data_problems, "; "))?;

@@ -10,7 +10,7 @@ use super::msd::WindowValues;
 use crate::correlation::WindowedCorrelation;
 use crate::residual::CorrRef;
 use crate::rig::Rig;
-use crate::simulation::{RunOptions, SimulationPlan, View, run};
+use crate::simulation::{Derivation, DerivingSink, RunOptions, SimulationPlan, View, run};
 
 /// How to simulate a record.
 ///
@@ -152,4 +152,73 @@ pub fn simulate_evidence(
         &mut |_| {},
     )?;
     Ok(sink.finish())
+}
+
+/// As [`simulate_windows_with`], through the path a recorded machine takes: the sensor outputs
+/// (and probes) are simulated, and the displacements, velocities and controller states are
+/// derived from them as from a real record (`simulation::Derivation`), so that thresholds
+/// calibrated on these windows hold for derived signals.
+///
+/// # Errors
+/// As [`simulate_windows_with`], and a channel the physical signals cannot give.
+pub fn simulate_windows_derived(
+    rig: &Rig,
+    correlations: &[CorrRef],
+    s: &RecordSettings,
+    signals: &[crate::excitation::TestSignal],
+) -> Result<WindowValues, DiagnosisError> {
+    if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
+        return Err(DiagnosisError::Settings(format!(
+            "a record needs windows >= 1 of positive length (got {} of {} s)",
+            s.windows, s.window_s
+        )));
+    }
+    let cl = rig.closed_loop()?;
+    let labels = channel_labels(correlations);
+    // The physical signals: every AMB axis's sensor output, and probes for the other DOFs read.
+    let mut sim_labels: Vec<String> = cl
+        .axes()
+        .iter()
+        .map(|a| format!("sensor:{}", a.id))
+        .collect();
+    let mut inputs = sim_labels.clone();
+    for l in &labels {
+        let is_dof = cl.state_index(l).is_some_and(|i| i < cl.n_dof());
+        let is_axis = cl.axes().iter().any(|a| a.id.label() == *l);
+        if is_dof && !is_axis {
+            sim_labels.push(format!("displacement:{l}"));
+            inputs.push(l.clone());
+        }
+    }
+    let plan = Derivation::plan(&cl, &inputs, &labels, s.rate_hz)?;
+    let window = (s.window_s * s.rate_hz).round() as u64;
+    let pairs = channel_pairs(&labels, correlations)?;
+    let mut acc = WindowedCorrelation::new(labels, pairs, window)?;
+    let lead = plan.discard() as u64 + 4;
+    let sim = SimulationPlan::with_injection(
+        &cl,
+        &rig.excitation,
+        &sim_labels,
+        s.view,
+        s.rate_hz,
+        signals,
+    )?;
+    {
+        let mut sink = DerivingSink::new(plan, &mut acc);
+        run(
+            &sim,
+            RunOptions {
+                seed: s.seed,
+                n_samples: lead + window * s.windows as u64,
+                stationary_start: true,
+            },
+            &mut sink,
+            &mut |_| {},
+        )?;
+    }
+    acc.finish();
+    Ok(WindowValues {
+        correlations: correlations.to_vec(),
+        rows: acc.windows.iter().map(|w| w.values.clone()).collect(),
+    })
 }

@@ -307,6 +307,15 @@ pub enum DataProblem {
         /// RMS the healthy model predicts.
         expected_rms: f64,
     },
+    /// A bearing displacement whose RMS exceeds the bearing's air gap: not a rotor in its bearing.
+    BeyondAirGap {
+        /// The channel.
+        channel: String,
+        /// RMS of the record (m).
+        rms: f64,
+        /// The air gap (m).
+        air_gap: f64,
+    },
     /// A residual could not be computed from the record (zero or non-finite correlations).
     NotComputable {
         /// The residual (a network's name).
@@ -320,7 +329,8 @@ impl DataProblem {
         match self {
             DataProblem::Dead { channel, .. }
             | DataProblem::Saturated { channel, .. }
-            | DataProblem::Implausible { channel, .. } => channel,
+            | DataProblem::Implausible { channel, .. }
+            | DataProblem::BeyondAirGap { channel, .. } => channel,
             DataProblem::NotComputable { residual } => residual,
         }
     }
@@ -348,6 +358,14 @@ impl fmt::Display for DataProblem {
                 f,
                 "channel {channel} has an RMS of {rms:.3e}, {:.3e} times the {expected_rms:.3e} the model predicts (a units mistake?)",
                 rms / expected_rms
+            ),
+            DataProblem::BeyondAirGap {
+                channel,
+                rms,
+                air_gap,
+            } => write!(
+                f,
+                "channel {channel} has an RMS displacement of {rms:.3e} m, beyond the bearing's air gap of {air_gap:.3e} m (a units mistake?)"
             ),
             DataProblem::NotComputable { residual } => write!(
                 f,

@@ -21,6 +21,8 @@ pub fn metadata_path(csv: &Path) -> PathBuf {
 pub struct CsvWriter {
     out: OutputFile,
     line: String,
+    /// Per column, the factor from SI to the file's unit (empty: SI).
+    factors: Vec<f64>,
 }
 
 impl CsvWriter {
@@ -34,6 +36,27 @@ impl CsvWriter {
         Ok(CsvWriter {
             out,
             line: String::with_capacity(64 * (labels.len() + 1)),
+            factors: Vec::new(),
+        })
+    }
+
+    /// Start writing `path` with a time column `time` (s) and `columns`, each value multiplied by
+    /// its factor (from SI to the column's unit), as a logger of a real machine writes.
+    ///
+    /// # Errors
+    /// [`IoError::Os`].
+    pub fn with_columns(
+        path: &Path,
+        time: &str,
+        columns: &[String],
+        factors: Vec<f64>,
+    ) -> Result<Self, IoError> {
+        let mut out = OutputFile::create(path)?;
+        out.write_all(format!("{time},{}\n", columns.join(",")).as_bytes())?;
+        Ok(CsvWriter {
+            out,
+            line: String::with_capacity(64 * (columns.len() + 1)),
+            factors,
         })
     }
 
@@ -49,8 +72,14 @@ impl CsvWriter {
         use std::fmt::Write as _;
         self.line.clear();
         let _ = write!(self.line, "{t}");
-        for v in y {
-            let _ = write!(self.line, ",{v:e}");
+        if self.factors.is_empty() {
+            for v in y {
+                let _ = write!(self.line, ",{v:e}");
+            }
+        } else {
+            for (v, f) in y.iter().zip(self.factors.iter()) {
+                let _ = write!(self.line, ",{:e}", v * f);
+            }
         }
         self.line.push('\n');
         let path = self.out.path().display().to_string();

@@ -3,20 +3,34 @@
 
 mod csv_out;
 mod csv_source;
+mod keyphasor;
+mod layout;
+mod map;
 mod native;
 mod open;
 mod output;
+mod physical_out;
 mod read;
+mod sidecar;
 mod source;
 
 pub use csv_out::{CsvWriter, metadata_path};
 pub use csv_source::CsvSource;
+pub use keyphasor::{SpeedEstimate, column_speed, keyphasor_speed};
+pub use layout::{Input, Layout, SpeedSource};
+pub use map::{ChannelMap, MapError, MappedChannel, SpeedSpec, TimeSpec};
 pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
 pub use open::open_source;
 pub use output::{OutputFile, write_atomic};
-pub use read::{ReadNote, ReadOptions, Record, Sidecar};
+pub use physical_out::{
+    KEYPHASOR_HIGH_V, KEYPHASOR_RISE_RAD, KEYPHASOR_WIDTH_RAD, PhysicalColumn, PhysicalLayout,
+    PhysicalWriter, keyphasor_level,
+};
+pub use read::{ReadNote, ReadOptions, Record, SpeedOrigin};
+pub use sidecar::Sidecar;
 pub use source::{
-    BLOCK_ROWS, Block, Flow, RecordSource, TimeBase, Timeline, probe_rate, stream_samples,
+    BLOCK_ROWS, Block, Flow, Gap, JITTER_TOLERANCE, RecordSource, TimeBase, Timeline, probe_rate,
+    round_rate, stream_samples,
 };
 
 /// Errors reading a record for a detector.
@@ -25,6 +39,9 @@ pub enum RecordError {
     /// The file could not be read or parsed.
     #[error(transparent)]
     Io(IoError),
+    /// A channel map that does not parse or does not fit the file.
+    #[error(transparent)]
+    Map(MapError),
     /// The content does not fit the detector.
     #[error("{path}: {message}")]
     Content {

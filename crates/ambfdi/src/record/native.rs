@@ -1,13 +1,16 @@
-//! The native record layout, in any format: a time column `t` (s) first, then channels named by
-//! their signal labels (`z1`, `xc3_z1`, `u_z1`, ...), as `ambfdi simulate` writes them.
+//! Records as samples of named signals: the native layout, in any format (a time column `t` (s)
+//! first, then channels named by their signal labels, `z1`, `xc3_z1`, `u_z1`, ..., as `ambfdi
+//! simulate` writes them), or any file read through a channel map (its signals in SI units).
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::IoError;
+use super::layout::Layout;
+use super::map::ChannelMap;
 use super::open::open_source;
-use super::source::{RecordSource, TimeBase, probe_rate, stream_samples};
+use super::source::{RecordSource, probe_rate, stream_samples};
+use super::{IoError, RecordError};
 use crate::simulation::SampleSink;
 
 /// What a native record held.
@@ -57,35 +60,54 @@ pub fn open_native(path: &Path) -> Result<Box<dyn RecordSource>, IoError> {
     Ok(src)
 }
 
-/// The channels and rate of a native record.
+/// The layout of a file: a channel map applied to its columns, or the native layout.
+fn layout_of(src: &dyn RecordSource, map: Option<&ChannelMap>) -> Result<Layout, RecordError> {
+    match map {
+        Some(m) => Ok(Layout::mapped(m, src.columns())?),
+        None => Layout::native(src.columns()).map_err(|m| {
+            RecordError::Io(IoError::Format {
+                path: src.name().to_string(),
+                line: 1,
+                message: m,
+            })
+        }),
+    }
+}
+
+/// The signals (native labels, or the map's signals) and the rate of a record.
 ///
 /// # Errors
-/// As [`open_native`], and fewer than two increasing times.
-pub fn read_header(path: &Path) -> Result<NativeHeader, IoError> {
-    let mut src = open_native(path)?;
-    let rate_hz = probe_rate(src.as_mut(), TimeBase::Column(0))?;
+/// A missing or unreadable file, a bad header, a map that does not fit, fewer than two samples.
+pub fn read_header(path: &Path, map: Option<&ChannelMap>) -> Result<NativeHeader, RecordError> {
+    let mut src = open_source(path)?;
+    let layout = layout_of(src.as_ref(), map)?;
+    let rate_hz = probe_rate(src.as_mut(), layout.time)?;
     Ok(NativeHeader {
-        labels: src.columns()[1..].to_vec(),
+        labels: layout.labels(),
         rate_hz,
     })
 }
 
-/// Stream the channels `labels` of a native record (all when `None`), in that order, into `sink`.
+/// Stream the signals `labels` of a record (all when `None`), in that order and in SI units,
+/// into `sink`; through a channel map when one is given. Breaks in the time column reach the
+/// sink as discontinuities.
 ///
 /// # Errors
-/// [`IoError`] naming the file and line for a missing column, a bad or non-finite number, a short
-/// row, fewer than two samples, or a non-uniform time column; sink errors.
+/// A missing signal, a bad or non-finite number (naming the file and line), a short row, fewer
+/// than two samples, a time that runs backwards; sink errors.
 pub fn read_samples(
     path: &Path,
+    map: Option<&ChannelMap>,
     labels: Option<&[String]>,
     sink: &mut dyn SampleSink,
-) -> Result<SampleInfo, IoError> {
-    let mut src = open_native(path)?;
-    let have = src.columns()[1..].to_vec();
+) -> Result<SampleInfo, RecordError> {
+    let mut src = open_source(path)?;
+    let layout = layout_of(src.as_ref(), map)?;
+    let have = layout.labels();
     let want: Vec<String> = labels.map(|l| l.to_vec()).unwrap_or_else(|| have.clone());
     let missing: Vec<&String> = want.iter().filter(|w| !have.contains(w)).collect();
     if !missing.is_empty() {
-        return Err(IoError::Format {
+        return Err(RecordError::Io(IoError::Format {
             path: path.display().to_string(),
             line: 1,
             message: format!(
@@ -97,13 +119,20 @@ pub fn read_samples(
                     .join(", "),
                 have.join(", ")
             ),
-        });
+        }));
     }
-    let idx: Vec<usize> = want
+    let picked: Vec<&super::layout::Input> = want
         .iter()
-        .map(|w| 1 + have.iter().position(|h| h == w).unwrap_or(0))
+        .filter_map(|w| layout.inputs.iter().find(|i| &i.label == w))
         .collect();
-    let t = stream_samples(src.as_mut(), TimeBase::Column(0), &idx, sink)?;
+    let columns: Vec<usize> = picked.iter().map(|i| i.column).collect();
+    let factors: Vec<f64> = picked.iter().map(|i| i.to_si).collect();
+    let t = if factors.iter().all(|f| *f == 1.0) {
+        stream_samples(src.as_mut(), layout.time, &columns, sink)?
+    } else {
+        let mut scaled = super::read::ToSi::new(factors, sink);
+        stream_samples(src.as_mut(), layout.time, &columns, &mut scaled)?
+    };
     Ok(SampleInfo {
         labels: want,
         rate_hz: t.rate_hz,

@@ -1,6 +1,8 @@
 //! A recorded file as columns of numbers: the one interface every record format implements, and
 //! the time base that turns rows into samples at a rate.
 
+use serde::{Deserialize, Serialize};
+
 use super::IoError;
 use crate::simulation::SampleSink;
 
@@ -56,7 +58,7 @@ pub trait RecordSource {
 }
 
 /// How rows become samples in time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum TimeBase {
     /// A column of times (s), uniform within a small jitter.
     Column(usize),
@@ -64,8 +66,17 @@ pub enum TimeBase {
     Rate(f64),
 }
 
+/// A break in a record's time column: samples missing (or a jump in time).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Gap {
+    /// Time of the last sample before it (s).
+    pub after_s: f64,
+    /// Time missing (s).
+    pub length_s: f64,
+}
+
 /// What a stream of samples held.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Timeline {
     /// Sample rate (Hz).
     pub rate_hz: f64,
@@ -73,9 +84,30 @@ pub struct Timeline {
     pub samples: u64,
     /// Time of the first sample (s).
     pub t0: f64,
+    /// Breaks in the time column (each ends the window it falls in).
+    pub gaps: u64,
+    /// The first few breaks.
+    pub first_gaps: Vec<Gap>,
+    /// The largest deviation of a sample's interval from the nominal one, relative to it.
+    pub max_jitter: f64,
 }
 
-/// Find the sample rate of a source from its first two rows.
+/// Intervals within this fraction of the nominal interval are jitter; longer ones are gaps.
+pub const JITTER_TOLERANCE: f64 = 0.25;
+
+/// A rate read from a time column, rounded to a whole number of Hz (or of mHz) when it is within
+/// a millionth of it: times printed with a few digits give `1 / dt` off in the last places.
+pub fn round_rate(rate: f64) -> f64 {
+    for step in [1.0, 1e-3] {
+        let r = (rate / step).round() * step;
+        if r > 0.0 && ((rate - r) / r).abs() < 1e-6 {
+            return r;
+        }
+    }
+    rate
+}
+
+/// Find the sample rate of a source: the median of its first intervals (or the given rate).
 ///
 /// # Errors
 /// Fewer than two rows, or times that do not increase.
@@ -86,8 +118,9 @@ pub fn probe_rate(src: &mut dyn RecordSource, time: TimeBase) -> Result<f64, IoE
     };
     let mut times: Vec<f64> = Vec::new();
     src.stream(&[col], &mut |b| {
-        times.extend_from_slice(&b.values[..b.rows.min(2 - times.len().min(2))]);
-        Ok(if times.len() >= 2 {
+        let take = b.rows.min(17 - times.len());
+        times.extend_from_slice(&b.values[..take]);
+        Ok(if times.len() >= 17 {
             Flow::Stop
         } else {
             Flow::Continue
@@ -103,33 +136,38 @@ pub fn probe_rate(src: &mut dyn RecordSource, time: TimeBase) -> Result<f64, IoE
             ),
         });
     }
-    let dt = times[1] - times[0];
-    if !(dt > 0.0 && dt.is_finite()) {
+    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    if let Some(i) = dts.iter().position(|d| !(*d > 0.0 && d.is_finite())) {
         return Err(IoError::Content {
             path: name,
             message: format!(
                 "{}: time {} s does not increase from {} s",
-                src.locate(1),
-                times[1],
-                times[0]
+                src.locate(i as u64 + 1),
+                times[i + 1],
+                times[i]
             ),
         });
     }
-    Ok(1.0 / dt)
+    dts.sort_by(f64::total_cmp);
+    Ok(round_rate(1.0 / dts[dts.len() / 2]))
 }
 
-/// Stream the `channels` of a source into a sample sink as samples at a uniform rate, checking
-/// the time column when there is one.
+/// Stream the `channels` of a source into a sample sink as samples at a uniform rate. With a time
+/// column, intervals within [`JITTER_TOLERANCE`] of the nominal one are accepted as jitter, and a
+/// longer interval (a gap, a dropped sample) is a break: the sink's
+/// [`SampleSink::discontinuity`] is called there.
 ///
 /// # Errors
-/// [`IoError`] from the source, a time that breaks the uniform interval, fewer than two samples,
-/// or an error of the sink.
+/// [`IoError`] from the source, a time that does not increase (or falls short of the nominal
+/// interval by more than the tolerance), fewer than two samples, or an error of the sink.
 pub fn stream_samples(
     src: &mut dyn RecordSource,
     time: TimeBase,
     channels: &[usize],
     sink: &mut dyn SampleSink,
 ) -> Result<Timeline, IoError> {
+    let rate = probe_rate(src, time)?;
+    let h = 1.0 / rate;
     let mut cols: Vec<usize> = channels.to_vec();
     let time_col = match time {
         TimeBase::Column(c) => {
@@ -138,72 +176,90 @@ pub fn stream_samples(
         }
         TimeBase::Rate(_) => None,
     };
-    let mut rate = match time {
-        TimeBase::Rate(r) => r,
-        TimeBase::Column(_) => 0.0,
-    };
-    let mut t0 = 0.0;
-    let mut k: u64 = 0;
     let n = channels.len();
+    let mut line = Timeline {
+        rate_hz: rate,
+        samples: 0,
+        t0: 0.0,
+        gaps: 0,
+        first_gaps: Vec::new(),
+        max_jitter: 0.0,
+    };
+    let mut t_prev = f64::NAN;
     let mut out: Vec<f64> = Vec::new();
     let name = src.name().to_string();
-    // Locations of problems found inside the closure (the source is borrowed there).
     let mut bad: Option<(u64, String)> = None;
-    let res = src.stream(&cols, &mut |b| {
-        if let Some(tc) = time_col {
-            let times = &b.values[tc * b.rows..(tc + 1) * b.rows];
-            for (r, &t) in times.iter().enumerate() {
-                let kk = b.first_row + r as u64;
-                if kk == 0 {
-                    t0 = t;
-                } else if kk == 1 {
-                    let dt = t - t0;
-                    if dt.is_nan() || dt <= 0.0 {
-                        bad = Some((kk, format!("time {t} s does not increase from {t0} s")));
-                        return Ok(Flow::Stop);
-                    }
-                    rate = 1.0 / dt;
-                } else {
-                    let expect = t0 + kk as f64 / rate;
-                    if (t - expect).abs() > 1e-3 / rate {
-                        bad = Some((
-                            kk,
-                            format!(
-                                "time {t} s breaks the uniform sample interval {:e} s (expected {expect} s)",
-                                1.0 / rate
-                            ),
-                        ));
-                        return Ok(Flow::Stop);
-                    }
-                }
-            }
+    let mut emitted: u64 = 0;
+    // Emit rows `from..to` of the block, channel-major.
+    let mut emit = |b: &Block<'_>, from: usize, to: usize, sink: &mut dyn SampleSink| {
+        if to <= from {
+            return Ok(());
         }
-        k = b.first_row + b.rows as u64;
         out.clear();
-        out.extend_from_slice(&b.values[..n * b.rows]);
-        sink.accept_block(b.first_row, rate, b.rows, &out)
-            .map_err(|e| IoError::Sink(e.to_string()))?;
+        for c in 0..n {
+            out.extend_from_slice(&b.values[c * b.rows + from..c * b.rows + to]);
+        }
+        let k0 = emitted;
+        emitted += (to - from) as u64;
+        sink.accept_block(k0, rate, to - from, &out)
+            .map_err(|e| IoError::Sink(e.to_string()))
+    };
+    src.stream(&cols, &mut |b| {
+        let Some(tc) = time_col else {
+            emit(&b, 0, b.rows, sink)?;
+            return Ok(Flow::Continue);
+        };
+        let times = &b.values[tc * b.rows..(tc + 1) * b.rows];
+        let mut from = 0;
+        for (r, &t) in times.iter().enumerate() {
+            let row = b.first_row + r as u64;
+            if row == 0 {
+                line.t0 = t;
+                t_prev = t;
+                continue;
+            }
+            let dt = t - t_prev;
+            let dev = (dt - h) / h;
+            if dev.abs() <= JITTER_TOLERANCE {
+                line.max_jitter = line.max_jitter.max(dev.abs());
+            } else if dev > 0.0 {
+                emit(&b, from, r, sink)?;
+                from = r;
+                sink.discontinuity()
+                    .map_err(|e| IoError::Sink(e.to_string()))?;
+                line.gaps += 1;
+                if line.first_gaps.len() < 8 {
+                    line.first_gaps.push(Gap {
+                        after_s: t_prev,
+                        length_s: dt - h,
+                    });
+                }
+            } else {
+                bad = Some((
+                    row,
+                    format!(
+                        "time {t} s follows {t_prev} s by {dt:e} s, less than the sample interval {h:e} s allows"
+                    ),
+                ));
+                return Ok(Flow::Stop);
+            }
+            t_prev = t;
+        }
+        emit(&b, from, b.rows, sink)?;
         Ok(Flow::Continue)
-    });
-    res?;
+    })?;
     if let Some((row, message)) = bad {
         return Err(IoError::Content {
             path: name,
             message: format!("{}: {message}", src.locate(row)),
         });
     }
-    if k < 2 {
+    line.samples = emitted;
+    if emitted < 2 {
         return Err(IoError::Content {
             path: name,
-            message: format!("{k} sample(s): at least two are needed to know the rate"),
+            message: format!("{emitted} sample(s): at least two are needed to know the rate"),
         });
     }
-    Ok(Timeline {
-        rate_hz: rate,
-        samples: k,
-        t0: match time {
-            TimeBase::Column(_) => t0,
-            TimeBase::Rate(_) => 0.0,
-        },
-    })
+    Ok(line)
 }

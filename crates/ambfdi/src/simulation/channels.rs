@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::SimulationError;
+use super::physical::Physical;
 use crate::bearing::AxisId;
 use crate::closed_loop::ClosedLoop;
 use crate::rotor::DofKind;
@@ -150,14 +151,58 @@ pub fn build_channels_injected(
         if out.iter().any(|c| &c.label == label) {
             return Err(SimulationError::DuplicateChannel(label.clone()));
         }
-        let channel = match ChannelKind::parse(label) {
-            Some((ChannelKind::TestSignal, axis)) => test_signal_channel(label, axis, injected)?,
-            Some((kind, axis)) => command_channel(cl, label, kind, axis, injected)?,
-            None => state_channel(cl, label, view)?,
+        let channel = match (Physical::parse(label), ChannelKind::parse(label)) {
+            (Some(p), _) => physical_channel(cl, label, &p, injected)?,
+            (None, Some((ChannelKind::TestSignal, axis))) => {
+                test_signal_channel(label, axis, injected)?
+            }
+            (None, Some((kind, axis))) => command_channel(cl, label, kind, axis, injected)?,
+            (None, None) => state_channel(cl, label, view)?,
         };
         out.push(channel);
     }
     Ok(out)
+}
+
+/// A physical signal of method.md section 12: `sensor:<axis>` (`ks_actual x`, V),
+/// `displacement:<dof>` (the true displacement, m), `current:`, `command:`, `test:` (as `i_`, `u_`,
+/// `d_`).
+fn physical_channel(
+    cl: &ClosedLoop,
+    label: &str,
+    p: &Physical,
+    injected: &[AxisId],
+) -> Result<Channel, SimulationError> {
+    let axis_label = |a: &AxisId| a.label();
+    let mut ch = match p {
+        Physical::Sensor(a) => {
+            let ax = cl.axes().iter().find(|x| x.id == *a).ok_or_else(|| {
+                SimulationError::NoSuchAxis {
+                    label: label.to_string(),
+                    axis: a.label(),
+                }
+            })?;
+            Channel {
+                label: label.to_string(),
+                weights: vec![(ax.dof, ax.params.sensor_gain)],
+                injected: None,
+            }
+        }
+        Physical::Displacement(dof) => state_channel(cl, dof, View::True)?,
+        Physical::Current(a) => command_channel(
+            cl,
+            label,
+            ChannelKind::CoilCurrent,
+            &axis_label(a),
+            injected,
+        )?,
+        Physical::Command(a) => {
+            command_channel(cl, label, ChannelKind::Command, &axis_label(a), injected)?
+        }
+        Physical::Test(a) => test_signal_channel(label, &axis_label(a), injected)?,
+    };
+    ch.label = label.to_string();
+    Ok(ch)
 }
 
 /// `d_<axis>`: the injected test signal itself (gain 1).

@@ -3,16 +3,20 @@
 
 mod channels;
 mod dense;
+mod derive;
 mod discretise;
 mod modal;
+mod physical;
 mod plan;
 mod run;
 mod stepper;
 
 pub use channels::{Channel, ChannelKind, View, build_channels, default_channel_labels};
 pub use dense::DenseStepper;
+pub use derive::{Derivation, DerivingSink};
 pub use discretise::{Discretisation, psd_factor};
 pub use modal::ModalBasis;
+pub use physical::{Physical, SiUnit};
 pub use plan::{NOISE_FACTOR_TOLERANCE, NOISE_RANK_CUTOFF, PlanInfo, SimulationPlan};
 pub use run::{FanOut, RunOptions, SampleSink, VecSink, run};
 pub use stepper::{BLOCK, BlockStepper};
@@ -61,6 +65,14 @@ pub enum SimulationError {
         label: String,
         /// Three state labels of the rig: the first, the first velocity and the last.
         examples: [String; 3],
+    },
+    /// A channel of the detector that the record's signals cannot give.
+    #[error("channel `{channel}` cannot be derived from the record: it needs {needs}")]
+    CannotDerive {
+        /// The channel.
+        channel: String,
+        /// What it needs.
+        needs: String,
     },
     /// A channel the data do not have.
     #[error("channel: the data have no channel `{0}`")]

@@ -17,6 +17,16 @@ pub trait SampleSink {
     /// A sink may fail (e.g. an I/O error); the simulation stops and passes the error on.
     fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError>;
 
+    /// The stream breaks here (a gap or a dropped sample in a record): samples after it do not
+    /// continue those before it. Windowed consumers drop their incomplete window. The default
+    /// does nothing.
+    ///
+    /// # Errors
+    /// As [`SampleSink::accept`].
+    fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        Ok(())
+    }
+
     /// Take `b` consecutive samples starting at sample `k0` (times `k / rate`), channel-major:
     /// `y[ch * b + s]`. The default gathers each sample and calls [`SampleSink::accept`].
     ///
@@ -66,6 +76,13 @@ impl SampleSink for FanOut<'_> {
     fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
         for s in self.0.iter_mut() {
             s.accept(k, t, y)?;
+        }
+        Ok(())
+    }
+
+    fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        for s in self.0.iter_mut() {
+            s.discontinuity()?;
         }
         Ok(())
     }

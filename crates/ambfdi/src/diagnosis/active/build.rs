@@ -41,7 +41,7 @@ pub fn simulate_active(
         ad.design.rate_hz,
         &ad.design.signals,
     )?;
-    let mut sink = ad.sink(labels, cl.speed());
+    let mut sink = ad.sink(labels, ad.design.rate_hz, cl.speed())?;
     let n = (seconds * ad.design.rate_hz).round() as u64;
     let n = n - n % ad.design.period as u64;
     run(

@@ -183,15 +183,40 @@ impl ActiveDetector {
             .collect()
     }
 
-    /// A sink that collects the line spectra of a record whose channels are `labels`.
-    pub fn sink(&self, labels: Vec<String>, omega_run: f64) -> LineSpectrumSink {
-        LineSpectrumSink::new(
+    /// A sink that collects the line spectra of a record whose channels are `labels`, sampled at
+    /// `rate_hz` (the test signal's period must be a whole number of its samples).
+    ///
+    /// # Errors
+    /// [`DiagnosisError::Data`] when the period is not a whole number of samples at that rate, or
+    /// a test line is not below the record's Nyquist frequency.
+    pub fn sink(
+        &self,
+        labels: Vec<String>,
+        rate_hz: f64,
+        omega_run: f64,
+    ) -> Result<LineSpectrumSink, super::DiagnosisError> {
+        let period_s = self.design.period as f64 / self.design.rate_hz;
+        let n = period_s * rate_hz;
+        let period = n.round() as usize;
+        if (n - period as f64).abs() > 1e-6 * n.max(1.0) || period < 2 {
+            return Err(super::DiagnosisError::Data(format!(
+                "the test signal's period of {period_s} s is not a whole number of samples at {rate_hz} Hz ({n} samples)"
+            )));
+        }
+        let top = self.bins.iter().copied().max().unwrap_or(0);
+        if 2 * top >= period {
+            return Err(super::DiagnosisError::Data(format!(
+                "the highest test line, {} Hz, is not below the Nyquist frequency of a record at {rate_hz} Hz",
+                top as f64 / period_s
+            )));
+        }
+        Ok(LineSpectrumSink::new(
             labels,
-            self.design.period,
+            period,
             self.bins.clone(),
-            self.design.rate_hz,
+            rate_hz,
             omega_run,
-        )
+        ))
     }
 
     /// The signature table of a view.

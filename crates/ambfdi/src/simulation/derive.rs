@@ -1,0 +1,400 @@
+//! The detector's signals derived from what a machine records (method.md sections 9 and 12):
+//! bearing displacements from the sensor outputs (`v / ks_nominal`, the sensor view), the
+//! controller states by replaying the rig's known controller on the recorded sensor signal, the
+//! amplifier command likewise where it is not recorded, and velocities by a five-point central
+//! difference of the displacements.
+//!
+//! The replay is discretised exactly for an input that is, over each step, the cubic through the
+//! four nearest samples (a cubic hold: the polynomial-input discretisation of Franklin, Powell &
+//! Workman, *Digital Control of Dynamic Systems*, section 6.3, one degree above their first-order
+//! hold). Its error is of order `(w h)^4` at frequency `w` and step `h`; a first-order hold's is
+//! `(w h)^2 / 12` (0.8 % at 500 Hz and 10 kHz, too close to a 1 % sensor-gain tolerance) and a
+//! zero-order hold's `w h / 2`. The start-up transient decays with the controller's own poles;
+//! the first [`Derivation::discard`] samples are dropped. The velocity stencil
+//! `(z[k-2] - 8 z[k-1] + 8 z[k+1] - z[k+2]) / (12 h)` has a relative error of `(w h)^4 / 30`.
+//! Both look two samples ahead: every output lags its input by two samples.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::{SampleSink, SimulationError};
+use crate::closed_loop::ClosedLoop;
+use crate::linalg::{StateSpace, expm};
+
+/// Coefficients of the five-point first derivative at offsets -2..=2 (times `1 / h`).
+const STENCIL: [f64; 5] = [1.0 / 12.0, -8.0 / 12.0, 0.0, 8.0 / 12.0, -1.0 / 12.0];
+
+/// Monomial coefficients `[c0, c1, c2, c3]` of the cubic Lagrange basis through `s = -1, 0, 1, 2`,
+/// row `j` for the sample `v[k - 1 + j]`: `v(t_k + s h) = sum_j sum_m CUBIC[j][m] s^m v[k - 1 + j]`.
+const CUBIC: [[f64; 4]; 4] = [
+    [0.0, -1.0 / 3.0, 0.5, -1.0 / 6.0],
+    [1.0, -0.5, -1.0, 0.5],
+    [0.0, 1.0, 0.5, -0.5],
+    [0.0, -1.0 / 6.0, 0.0, 1.0 / 6.0],
+];
+
+/// How one derived channel is computed.
+#[derive(Debug, Clone, PartialEq)]
+enum Op {
+    /// An input as it is.
+    Input(usize),
+    /// An input times a factor.
+    Scaled(usize, f64),
+    /// State `k` of replay `r`.
+    ReplayState(usize, usize),
+    /// The output of replay `r`.
+    ReplayOutput(usize),
+    /// The five-point derivative of channel `c`.
+    Velocity(usize),
+}
+
+/// A controller replayed on a recorded sensor signal.
+#[derive(Debug, Clone)]
+struct Replay {
+    /// The sensor input.
+    input: usize,
+    controller: StateSpace,
+    /// `x[k+1] = phi x[k] + sum_j g[j] v[k-1+j]` (cubic hold).
+    phi: DMatrix<f64>,
+    g: [DVector<f64>; 4],
+}
+
+/// Which inputs give which of the detector's channels, and how.
+#[derive(Debug, Clone)]
+pub struct Derivation {
+    inputs: Vec<String>,
+    /// Channels computed: the requested outputs first, then intermediates.
+    channels: Vec<String>,
+    ops: Vec<Op>,
+    outputs: usize,
+    replays: Vec<Replay>,
+    rate_hz: f64,
+    discard: usize,
+}
+
+impl Derivation {
+    /// Plan the derivation of `outputs` (the detector's channel labels) from `inputs` (native
+    /// labels such as `z3`, `i_z1`, `d_z1`, or `sensor:<axis>` in volts) at `rate_hz`, with the
+    /// nominal closed loop `cl` (its sensor gains and controllers).
+    ///
+    /// # Errors
+    /// [`SimulationError::CannotDerive`] naming an output no input gives, with what it needs.
+    pub fn plan(
+        cl: &ClosedLoop,
+        inputs: &[String],
+        outputs: &[String],
+        rate_hz: f64,
+    ) -> Result<Self, SimulationError> {
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return Err(SimulationError::Settings(format!(
+                "rate = {rate_hz} Hz must be finite and positive"
+            )));
+        }
+        let mut d = Derivation {
+            inputs: inputs.to_vec(),
+            channels: outputs.to_vec(),
+            ops: Vec::new(),
+            outputs: outputs.len(),
+            replays: Vec::new(),
+            rate_hz,
+            discard: 0,
+        };
+        let mut i = 0;
+        while i < d.channels.len() {
+            let label = d.channels[i].clone();
+            let op = d.op_for(cl, &label)?;
+            d.ops.push(op);
+            i += 1;
+        }
+        // The replay's start-up transient decays with its slowest pole other than the integrator.
+        let mut slowest = f64::INFINITY;
+        for r in &d.replays {
+            for l in r.controller.a.clone().complex_eigenvalues().iter() {
+                let re = -l.re;
+                if re > 1e-9 * (1.0 + l.norm()) {
+                    slowest = slowest.min(re);
+                }
+            }
+        }
+        if slowest.is_finite() {
+            d.discard = ((20.0 / slowest) * rate_hz).ceil() as usize;
+        }
+        Ok(d)
+    }
+
+    /// Whether `label` can be derived from `inputs` (without planning the rest).
+    pub fn can_derive(
+        cl: &ClosedLoop,
+        inputs: &[String],
+        label: &str,
+        rate_hz: f64,
+    ) -> Result<(), SimulationError> {
+        Derivation::plan(cl, inputs, &[label.to_string()], rate_hz).map(|_| ())
+    }
+
+    fn input(&self, label: &str) -> Option<usize> {
+        self.inputs.iter().position(|x| x == label)
+    }
+
+    /// The channel index of `label`, added as an intermediate when absent.
+    fn channel(&mut self, label: String) -> usize {
+        match self.channels.iter().position(|c| *c == label) {
+            Some(i) => i,
+            None => {
+                self.channels.push(label);
+                self.channels.len() - 1
+            }
+        }
+    }
+
+    fn replay_of(&mut self, cl: &ClosedLoop, axis: &str) -> Result<Option<usize>, SimulationError> {
+        let Some(input) = self.input(&format!("sensor:{axis}")) else {
+            return Ok(None);
+        };
+        if let Some(r) = self.replays.iter().position(|r| r.input == input) {
+            return Ok(Some(r));
+        }
+        let ax = cl
+            .axes()
+            .iter()
+            .find(|a| a.id.label() == axis)
+            .ok_or_else(|| SimulationError::NoSuchAxis {
+                label: format!("sensor:{axis}"),
+                axis: axis.to_string(),
+            })?;
+        let (phi, g) = cubic_hold(&ax.controller, 1.0 / self.rate_hz)?;
+        self.replays.push(Replay {
+            input,
+            controller: ax.controller.clone(),
+            phi,
+            g,
+        });
+        Ok(Some(self.replays.len() - 1))
+    }
+
+    fn op_for(&mut self, cl: &ClosedLoop, label: &str) -> Result<Op, SimulationError> {
+        if let Some(i) = self.input(label) {
+            return Ok(Op::Input(i));
+        }
+        let cannot = |needs: String| SimulationError::CannotDerive {
+            channel: label.to_string(),
+            needs,
+        };
+        // A displacement of an AMB axis, from its sensor (the sensor view).
+        if let Some(ax) = cl.axes().iter().find(|a| a.id.label() == label)
+            && let Some(i) = self.input(&format!("sensor:{label}"))
+        {
+            return Ok(Op::Scaled(i, 1.0 / ax.nominal.sensor_gain));
+        }
+        // A velocity `d<dof>`, from the displacement of the DOF.
+        if let Some(dof) = label.strip_prefix('d')
+            && cl.state_index(dof).is_some_and(|i| i < cl.n_dof())
+        {
+            let c = self.channel(dof.to_string());
+            return Ok(Op::Velocity(c));
+        }
+        // A controller state `xc<k>_<axis>`.
+        if let Some(rest) = label.strip_prefix("xc")
+            && let Some((k, axis)) = rest.split_once('_')
+            && let Ok(k) = k.parse::<usize>()
+        {
+            let r = self.replay_of(cl, axis)?.ok_or_else(|| {
+                cannot(format!(
+                    "the sensor output of {axis} (sensor:{axis}) to replay its controller"
+                ))
+            })?;
+            if k == 0 || k > self.replays[r].controller.order() {
+                return Err(cannot(format!(
+                    "a controller state 1..={} of {axis}",
+                    self.replays[r].controller.order()
+                )));
+            }
+            return Ok(Op::ReplayState(r, k - 1));
+        }
+        if let Some(axis) = label.strip_prefix("u_")
+            && let Some(r) = self.replay_of(cl, axis)?
+        {
+            return Ok(Op::ReplayOutput(r));
+        }
+        let needs = match label.split_once('_') {
+            Some(("i", axis)) => format!("the coil current of {axis} (current:{axis})"),
+            Some(("d", axis)) => format!("the test signal of {axis} (test:{axis})"),
+            Some(("u", axis)) => format!(
+                "the amplifier command of {axis} (command:{axis}) or its sensor output (sensor:{axis})"
+            ),
+            _ if cl.axes().iter().any(|a| a.id.label() == label) => format!(
+                "the sensor output of {label} (sensor:{label}) or a probe (displacement:{label})"
+            ),
+            _ => format!("a probe of {label} (displacement:{label})"),
+        };
+        Err(cannot(needs))
+    }
+
+    /// Samples dropped at the start (the replay's transient and the stencil's reach).
+    pub fn discard(&self) -> usize {
+        self.discard
+    }
+
+    /// The channels produced, in order.
+    pub fn outputs(&self) -> &[String] {
+        &self.channels[..self.outputs]
+    }
+
+    /// Whether every output is an input as it is (nothing to derive).
+    pub fn is_identity(&self) -> bool {
+        self.ops.iter().all(|o| matches!(o, Op::Input(_)))
+    }
+}
+
+/// Cubic-hold discretisation of a SISO system at step `h`: `x[k+1] = phi x[k] + sum_j g[j]
+/// v[k-1+j]`, from `exp(F)`, `F` the system in `s = (t - t_k) / h` with the input and its first
+/// three derivatives as extra states (the last one constant over the step).
+fn cubic_hold(
+    c: &StateSpace,
+    h: f64,
+) -> Result<(DMatrix<f64>, [DVector<f64>; 4]), SimulationError> {
+    let n = c.order();
+    let mut f = DMatrix::zeros(n + 4, n + 4);
+    f.view_mut((0, 0), (n, n)).copy_from(&(&c.a * h));
+    for i in 0..n {
+        f[(i, n)] = c.b[i] * h;
+    }
+    for m in 0..3 {
+        f[(n + m, n + m + 1)] = 1.0;
+    }
+    let e = expm(&f).map_err(|e| SimulationError::Linalg(e.to_string()))?;
+    let phi = e.view((0, 0), (n, n)).into_owned();
+    // The m-th derivative in s at s = 0 is m! c_m, and column n + m of exp(F) multiplies it.
+    let fact = [1.0, 1.0, 2.0, 6.0];
+    let g = std::array::from_fn(|j| {
+        DVector::from_fn(n, |i, _| {
+            (0..4).map(|m| e[(i, n + m)] * fact[m] * CUBIC[j][m]).sum()
+        })
+    });
+    Ok((phi, g))
+}
+
+/// A sample sink that derives the detector's channels from recorded inputs and feeds them to
+/// another sink, in the order of [`Derivation::outputs`].
+pub struct DerivingSink<'a> {
+    plan: Derivation,
+    inner: &'a mut dyn SampleSink,
+    /// Replay states, at the latest sample each has reached.
+    x: Vec<DVector<f64>>,
+    /// The last four sensor inputs of each replay, oldest first.
+    v: Vec<[f64; 4]>,
+    /// The last five rows of every channel (a ring by sample index).
+    ring: Vec<Vec<f64>>,
+    /// Samples seen since the start or the last discontinuity.
+    seen: u64,
+    /// Samples emitted.
+    emitted: u64,
+    out: Vec<f64>,
+}
+
+impl<'a> DerivingSink<'a> {
+    /// Derive with `plan` into `inner`.
+    pub fn new(plan: Derivation, inner: &'a mut dyn SampleSink) -> Self {
+        let n = plan.channels.len();
+        DerivingSink {
+            x: plan
+                .replays
+                .iter()
+                .map(|r| DVector::zeros(r.controller.order()))
+                .collect(),
+            v: vec![[0.0; 4]; plan.replays.len()],
+            ring: vec![vec![0.0; n]; 5],
+            seen: 0,
+            emitted: 0,
+            out: vec![0.0; plan.outputs],
+            plan,
+            inner,
+        }
+    }
+
+    /// Samples emitted so far.
+    pub fn emitted(&self) -> u64 {
+        self.emitted
+    }
+
+    fn step(&mut self, y: &[f64]) -> Result<(), SimulationError> {
+        let n = self.seen as usize;
+        for (c, op) in self.plan.ops.iter().enumerate() {
+            match op {
+                Op::Input(i) => self.ring[n % 5][c] = y[*i],
+                Op::Scaled(i, f) => self.ring[n % 5][c] = y[*i] * f,
+                _ => {}
+            }
+        }
+        // With sample n in, each replay reaches sample n - 1 (its cubic needs v[n]).
+        for (r, rep) in self.plan.replays.iter().enumerate() {
+            let v = &mut self.v[r];
+            v.rotate_left(1);
+            v[3] = y[rep.input];
+            if n == 0 {
+                // The sample before the first: the first, held.
+                v[2] = v[3];
+            }
+            if n >= 2 {
+                let mut next = &rep.phi * &self.x[r];
+                for (g, vj) in rep.g.iter().zip(v.iter()) {
+                    next.axpy(*vj, g, 1.0);
+                }
+                self.x[r] = next;
+            }
+        }
+        if n >= 1 {
+            let slot = (n - 1) % 5;
+            for (c, op) in self.plan.ops.iter().enumerate() {
+                match op {
+                    Op::ReplayState(r, k) => self.ring[slot][c] = self.x[*r][*k],
+                    Op::ReplayOutput(r) => {
+                        let rep = &self.plan.replays[*r];
+                        self.ring[slot][c] =
+                            rep.controller.c.dot(&self.x[*r]) + rep.controller.d * self.v[*r][2];
+                    }
+                    _ => {}
+                }
+            }
+        }
+        self.seen += 1;
+        // Sample m = n - 2 is complete once its stencil m - 2 ..= m + 2 is in.
+        if n < 4 {
+            return Ok(());
+        }
+        let m = n - 2;
+        let h = 1.0 / self.plan.rate_hz;
+        for (c, op) in self.plan.ops.iter().enumerate() {
+            if let Op::Velocity(src) = op {
+                let s: f64 = STENCIL
+                    .iter()
+                    .enumerate()
+                    .map(|(j, w)| w * self.ring[(m - 2 + j) % 5][*src])
+                    .sum();
+                self.ring[m % 5][c] = s / h;
+            }
+        }
+        if m < 2 + self.plan.discard {
+            return Ok(());
+        }
+        self.out
+            .copy_from_slice(&self.ring[m % 5][..self.plan.outputs]);
+        let t = self.emitted as f64 * h;
+        let k = self.emitted;
+        self.emitted += 1;
+        self.inner.accept(k, t, &self.out)
+    }
+}
+
+impl SampleSink for DerivingSink<'_> {
+    fn accept(&mut self, _k: u64, _t: f64, y: &[f64]) -> Result<(), SimulationError> {
+        self.step(y)
+    }
+
+    fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        self.seen = 0;
+        for x in self.x.iter_mut() {
+            x.fill(0.0);
+        }
+        self.inner.discontinuity()
+    }
+}
