@@ -1,7 +1,7 @@
 //! The lowest modes of large models by shift-invert Arnoldi (Saad, *Numerical Methods for Large
 //! Eigenvalue Problems*, ch. 6), without forming the dense state matrix: `(A - s I)^{-1} v` is
-//! applied through the banded dynamic stiffness `D(s) = K + s (C + G) + s^2 M - sum_a ki kp ks
-//! H_a(s) e_a e_a^T` of the node-ordered DOF, `H_a` the controller's transfer function.
+//! applied through the sparse LU of the dynamic stiffness `D(s) = K + s (C + G) + s^2 M - sum_a
+//! ki kp ks H_a(s) e_a e_a^T`, `H_a` the controller's transfer function.
 
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::{AnalysisError, Mode, modes_from_pairs};
 use crate::closed_loop::LoopStructure;
 use crate::linalg::arnoldi::{ArnoldiSettings, eigs_shift_invert};
-use crate::linalg::banded::{BandedLu, BandedMatrix, dense_bandwidths};
+use crate::linalg::sparse::{SparseLu, SparseMatrix};
 use crate::rotor::DofMap;
 
 /// Settings of [`lowest_modes`].
@@ -46,31 +46,20 @@ pub struct LowestModes {
     pub modes: Vec<Mode>,
     /// Every eigenvalue found near the shift `[re, im]`.
     pub eigenvalues: Vec<[f64; 2]>,
-    /// Half-bandwidth of the dynamic stiffness.
-    pub bandwidth: usize,
+    /// Nonzeros of the dynamic stiffness `D(s)` at the shift (the sparse LU's input).
+    pub nonzeros: usize,
     /// Shift-invert operator applications.
     pub operator_applications: usize,
     /// Thick restarts.
     pub restarts: usize,
 }
 
-/// Node-major permutation of the DOF: `[y, phi, z, theta]` per node.
-fn node_major(map: DofMap) -> Vec<usize> {
-    (0..map.n_dof())
-        .map(|i| {
-            let (kind, node) = map.decode(i);
-            4 * node + kind.block()
-        })
-        .collect()
-}
-
 struct Operator {
     n: usize,
     sigma: f64,
-    perm: Vec<usize>,
-    d: BandedLu<f64>,
-    m: BandedMatrix<f64>,
-    cg_sm: BandedMatrix<f64>,
+    d: SparseLu,
+    m: SparseMatrix,
+    cg_sm: SparseMatrix,
     axes: Vec<AxisBlock>,
 }
 
@@ -92,14 +81,10 @@ impl Operator {
         let s = self.sigma;
         let (vq, rest) = v.split_at(n);
         let vp = &rest[..n];
-        let pq: Vec<f64> = (0..n).map(|i| vq[self.inv(i)]).collect();
-        let pp: Vec<f64> = (0..n).map(|i| vp[self.inv(i)]).collect();
         let mut t1 = vec![0.0; n];
         let mut t2 = vec![0.0; n];
-        self.m.mul_vec(&pp, &mut t1).map_err(|e| e.to_string())?;
-        self.cg_sm
-            .mul_vec(&pq, &mut t2)
-            .map_err(|e| e.to_string())?;
+        self.m.mul_vec(vp, &mut t1).map_err(|e| e.to_string())?;
+        self.cg_sm.mul_vec(vq, &mut t2).map_err(|e| e.to_string())?;
         let mut rhs: Vec<f64> = (0..n).map(|i| -t1[i] - t2[i]).collect();
         for ax in &self.axes {
             let k = ax.bc.len();
@@ -108,11 +93,11 @@ impl Operator {
                 .lu
                 .solve(&vx)
                 .ok_or("singular controller block at the shift")?;
-            rhs[self.perm[ax.dof]] += ax.force * ax.cc.dot(&w);
+            rhs[ax.dof] += ax.force * ax.cc.dot(&w);
         }
         self.d.solve_in_place(&mut rhs).map_err(|e| e.to_string())?;
         for i in 0..n {
-            let yq = rhs[self.perm[i]];
+            let yq = rhs[i];
             y[i] = yq;
             y[n + i] = vq[i] + s * yq;
         }
@@ -128,26 +113,10 @@ impl Operator {
         }
         Ok(())
     }
-
-    fn inv(&self, permuted: usize) -> usize {
-        // perm maps original -> permuted; build the inverse lazily by search-free arithmetic:
-        // permuted = 4 node + block, original = block n_nodes + node.
-        let n_nodes = self.n / 4;
-        let (node, block) = (permuted / 4, permuted % 4);
-        block * n_nodes + node
-    }
 }
 
-fn banded(m: &DMatrix<f64>, perm: &[usize]) -> Result<BandedMatrix<f64>, AnalysisError> {
-    let n = m.nrows();
-    let mut p = DMatrix::zeros(n, n);
-    for i in 0..n {
-        for j in 0..n {
-            p[(perm[i], perm[j])] = m[(i, j)];
-        }
-    }
-    let (kl, ku) = dense_bandwidths(&p).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
-    BandedMatrix::from_dense(&p, kl, ku).map_err(|e| AnalysisError::Linalg(e.to_string()))
+fn sparse(m: &DMatrix<f64>) -> Result<SparseMatrix, AnalysisError> {
+    SparseMatrix::from_dense(m).map_err(|e| AnalysisError::Linalg(e.to_string()))
 }
 
 /// The lowest modes of a closed loop from its structure, by shift-invert Arnoldi.
@@ -171,7 +140,6 @@ pub fn lowest_modes(
     }
     let n = s.n_dof;
     let map = DofMap { n_nodes: n / 4 };
-    let perm = node_major(map);
     let sig = settings.shift;
     let mut d = s.k_effective() + (&s.c + &s.g) * sig + &s.m * (sig * sig);
     let mut axes = Vec::new();
@@ -201,18 +169,17 @@ pub fn lowest_modes(
             cc: ax.controller.c.clone(),
         });
     }
-    let db = banded(&d, &perm)?;
-    let bandwidth = db.kl().max(db.ku());
-    let lu = db
+    let ds = sparse(&d)?;
+    let nonzeros = ds.nnz();
+    let lu = ds
         .factor()
         .map_err(|e| AnalysisError::Linalg(format!("dynamic stiffness at the shift: {e}")))?;
     let op = Operator {
         n,
         sigma: sig,
-        perm: perm.clone(),
         d: lu,
-        m: banded(&s.m, &perm)?,
-        cg_sm: banded(&(&s.c + &s.g + &s.m * sig), &perm)?,
+        m: sparse(&s.m)?,
+        cg_sm: sparse(&(&s.c + &s.g + &s.m * sig))?,
         axes,
     };
     let ns = s.n_states();
@@ -245,7 +212,7 @@ pub fn lowest_modes(
             return Ok(LowestModes {
                 modes,
                 eigenvalues: res.eigenvalues.iter().map(|l| [l.re, l.im]).collect(),
-                bandwidth,
+                nonzeros,
                 operator_applications: res.operator_applications,
                 restarts: res.restarts,
             });

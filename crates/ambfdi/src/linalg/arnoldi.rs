@@ -15,7 +15,7 @@ use faer::{Accum, MatMut, MatRef, Par, Spec, diag::Diag};
 use nalgebra::{Complex, DMatrix, DVector};
 use thiserror::Error;
 
-/// Boxed error returned by a user operator (anything convertible, e.g. `BandedError`, `anyhow::Error`).
+/// Boxed error returned by a user operator (anything convertible, e.g. `SparseError`, `anyhow::Error`).
 pub type OperatorError = Box<dyn std::error::Error + Send + Sync + 'static>;
 
 /// Errors from the shift-invert Arnoldi driver.
@@ -520,7 +520,7 @@ fn random_orthogonal(
 
 #[cfg(test)]
 mod tests {
-    use super::super::banded::BandedMatrix;
+    use super::super::sparse::SparseMatrix;
     use super::*;
     use rand::rngs::ChaCha8Rng;
     use rand::{RngExt, SeedableRng};
@@ -600,38 +600,53 @@ mod tests {
         }
     }
 
-    fn tridiagonal(n: usize, seed: u64) -> BandedMatrix<f64> {
+    /// Random tridiagonal entries `(row, col, value)`.
+    fn tridiagonal(n: usize, seed: u64) -> Vec<(usize, usize, f64)> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut t = BandedMatrix::zeros(n, 1, 1).expect("shape");
+        let mut t = Vec::new();
         for i in 0..n {
             let d = -1.0 - (i as f64) * 0.05 + rng.random_range(-0.5..0.5);
-            t.set(i, i, d).expect("diag");
+            t.push((i, i, d));
             if i + 1 < n {
-                t.set(i, i + 1, rng.random_range(-1.0..1.0)).expect("sup");
-                t.set(i + 1, i, rng.random_range(-1.0..1.0)).expect("sub");
+                t.push((i, i + 1, rng.random_range(-1.0..1.0)));
+                t.push((i + 1, i, rng.random_range(-1.0..1.0)));
             }
         }
         t
     }
 
-    fn banded_run(t: &BandedMatrix<f64>, sigma: f64, settings: &ArnoldiSettings) -> ArnoldiResult {
-        let mut shifted = t.clone();
-        (0..t.n()).for_each(|i| shifted.add(i, i, -sigma).expect("diag"));
-        let lu = shifted.into_factor().expect("nonsingular");
+    fn sparse(n: usize, t: &[(usize, usize, f64)]) -> SparseMatrix {
+        SparseMatrix::from_triplets(n, t).expect("in range")
+    }
+
+    fn sparse_run(
+        n: usize,
+        t: &[(usize, usize, f64)],
+        sigma: f64,
+        settings: &ArnoldiSettings,
+    ) -> ArnoldiResult {
+        let mut shifted = t.to_vec();
+        shifted.extend((0..n).map(|i| (i, i, -sigma)));
+        let lu = sparse(n, &shifted).factor().expect("nonsingular");
         let apply_inv = |x: &[f64], y: &mut [f64]| {
             y.copy_from_slice(x);
             lu.solve_in_place(y)
         };
-        let apply_a = |x: &[f64], y: &mut [f64]| t.mul_vec(x, y);
-        eigs_shift_invert_with_residuals(t.n(), sigma, apply_inv, apply_a, settings).expect("eigs")
+        let a = sparse(n, t);
+        let apply_a = |x: &[f64], y: &mut [f64]| a.mul_vec(x, y);
+        eigs_shift_invert_with_residuals(n, sigma, apply_inv, apply_a, settings).expect("eigs")
     }
 
     #[test]
     fn tridiagonal_matches_dense_faer_and_is_deterministic() {
         let (t, sigma) = (tridiagonal(300, 11), -3.0);
-        let res = banded_run(&t, sigma, &ArnoldiSettings::new(10));
+        let res = sparse_run(300, &t, sigma, &ArnoldiSettings::new(10));
         let (vals, vecs) = (&res.eigenvalues, &res.eigenvectors);
-        let want = nearest(&dense_eigenvalues(&t.to_dense()), sigma, vals.len());
+        let want = nearest(
+            &dense_eigenvalues(&sparse(300, &t).to_dense()),
+            sigma,
+            vals.len(),
+        );
         assert!(res.all_converged() && worst_error(vals, &want) < 1e-10);
         assert!(vals.iter().any(|l| l.im != 0.0), "want complex pairs");
         assert!(res.residuals.iter().all(|&r| r < 1e-9));
@@ -641,7 +656,7 @@ mod tests {
             assert_eq!(vecs.column(c + 1), vecs.column(c).map(|z| z.conj()));
         }
         // Two runs are bit-identical.
-        let again = banded_run(&t, sigma, &ArnoldiSettings::new(10));
+        let again = sparse_run(300, &t, sigma, &ArnoldiSettings::new(10));
         assert_eq!((vals, vecs), (&again.eigenvalues, &again.eigenvectors));
         assert_eq!(res.ritz_estimates, again.ritz_estimates);
         assert_eq!(res.operator_applications, again.operator_applications);
@@ -656,16 +671,17 @@ mod tests {
             tol: 1e-10,
             max_restarts: 300,
         };
-        let res = banded_run(&t, 0.0, &s);
+        let res = sparse_run(300, &t, 0.0, &s);
         let want = nearest(
-            &dense_eigenvalues(&t.to_dense()),
+            &dense_eigenvalues(&sparse(300, &t).to_dense()),
             0.0,
             res.eigenvalues.len(),
         );
         assert!(res.all_converged() && res.restarts > 3);
         assert!(worst_error(&res.eigenvalues, &want) < 1e-9);
         // Too few restarts: a partial result, not an error.
-        let part = banded_run(
+        let part = sparse_run(
+            300,
             &t,
             0.0,
             &ArnoldiSettings {

@@ -11,13 +11,13 @@
 
 pub mod arnoldi;
 pub mod balance;
-pub mod banded;
 pub mod eigen;
 pub mod error;
 pub mod expm;
 mod faer_bridge;
 pub mod lyapunov;
 mod schur;
+pub mod sparse;
 pub mod state_space;
 mod sylvester;
 
