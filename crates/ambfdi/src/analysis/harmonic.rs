@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::AnalysisError;
 use crate::closed_loop::ClosedLoop;
 use crate::excitation::{Unbalance, unbalance_forces};
+use crate::linalg::dense::solve_complex;
 use crate::linalg::{Balancing, balance};
 use crate::rotor::DofMap;
 
@@ -36,7 +37,6 @@ pub fn harmonic_state_balanced(
     forces: &DVector<Complex<f64>>,
     omega: f64,
 ) -> Result<DVector<Complex<f64>>, AnalysisError> {
-    crate::linalg::sequential();
     let n = ab.nrows();
     if forces.len() != cl.n_dof {
         return Err(AnalysisError::Settings(format!(
@@ -57,7 +57,7 @@ pub fn harmonic_state_balanced(
         }
         rhs[i] = s / bal.scale[i];
     }
-    let m = faer::Mat::<Complex<f64>>::from_fn(n, n, |i, j| {
+    let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
         let d = if i == j {
             Complex::new(0.0, omega)
         } else {
@@ -65,11 +65,8 @@ pub fn harmonic_state_balanced(
         };
         d - Complex::new(ab[(i, j)], 0.0)
     });
-    let lu = m.partial_piv_lu();
-    let mut x = faer::Mat::<Complex<f64>>::from_fn(n, 1, |i, _| rhs[i]);
-    use faer::linalg::solvers::SolveCore;
-    lu.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
-    let out = DVector::from_fn(n, |i, _| x[(i, 0)] * bal.scale[i]);
+    let x = solve_complex(&m, &rhs);
+    let out = DVector::from_fn(n, |i, _| x[i] * bal.scale[i]);
     if out.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
         return Err(AnalysisError::Linalg(format!(
             "(j Omega I - A) is singular at Omega = {omega} rad/s"

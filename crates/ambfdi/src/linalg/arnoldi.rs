@@ -7,6 +7,16 @@
 //! projected matrix is diagonalised with faer's dense real eigen-solver. True residuals
 //! `||A x - lambda x|| / |lambda|` have a rounding floor near `eps ||A|| / |lambda|`, which for
 //! stiff models (large `||A||`) lies far above `tol` even when `lambda` is accurate to `tol`.
+//!
+//! Why not `faer::matrix_free::eigen::partial_eigen` (faer 0.24, tried behind this API with the
+//! same Krylov dimension, start vector and `Par::Seq`): it is as accurate (test
+//! `lowest_modes::arnoldi_matches_dense_on_a_refined_mesh`: worst relative frequency error 3.69e-9
+//! against our 3.68e-9; operator residuals 1.9e-10 against 3.3e-10) but 5-10x slower: 16-33 ms
+//! against 3-7 ms there, and 108-162 ms against 11-23 ms on the 1632 states of the bench
+//! "200 elements ... 12 lowest modes" (its re-orthogonalisation recomputes `||w||` for every basis
+//! vector, O(n m^3) per restart cycle). It also takes only an absolute Ritz tolerance (a relative
+//! one needs `|mu|` of the wanted values in advance) and no Krylov dimension below 64, so
+//! `many_thick_restarts_with_small_krylov_space` (`krylov_dim` 10) cannot be expressed with it.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
@@ -573,8 +583,7 @@ mod tests {
     }
 
     fn dense_eigenvalues(a: &DMatrix<f64>) -> Vec<C> {
-        let fm = faer::Mat::<f64>::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]);
-        fm.eigenvalues().expect("dense evd")
+        super::super::eigenpairs(a).expect("dense evd").0
     }
 
     #[test]

@@ -1,16 +1,13 @@
-//! nalgebra matrices seen as faer views, and the parallelism faer's kernels run with: the one
-//! place where the two linear-algebra crates meet.
+//! nalgebra matrices seen as faer views: the one place where the two linear-algebra crates meet
+//! (faer is used only inside `linalg`; every public function takes and returns nalgebra types).
+//!
+//! faer's matrix-matrix products partition the output, never the inner dimension, so their
+//! results do not depend on the thread count; its parallel matrix-vector product does split the
+//! inner dimension, so single-column products run sequentially (`sylvester::gemm_add`). Checked
+//! by `lyapunov::tests::deterministic_across_thread_counts`.
 
-use faer::{MatMut, MatRef, Par};
+use faer::{MatMut, MatRef};
 use nalgebra::DMatrix;
-
-/// Parallelism for faer kernels. faer's matrix-matrix products partition the output, never
-/// the inner dimension, so their results do not depend on the thread count; its parallel
-/// matrix-vector product does split the inner dimension, so single-column products run
-/// sequentially (`sylvester::gemm_add`). Checked by `deterministic_across_thread_counts`.
-pub(crate) fn par() -> Par {
-    Par::rayon(0)
-}
 
 pub(crate) fn view(a: &DMatrix<f64>) -> MatRef<'_, f64> {
     MatRef::from_column_major_slice(a.as_slice(), a.nrows(), a.ncols())

@@ -6,15 +6,15 @@
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{BlockStructure, matmul as tri_matmul};
-use faer::{Accum, Mat};
+use faer::{Accum, Mat, Par};
 use nalgebra::linalg::Schur;
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::faer_bridge::{mirror_upper, par, view, view_mut};
+use super::faer_bridge::{mirror_upper, view, view_mut};
 use super::sylvester::{diagonal_blocks, solve_quasi_triangular};
 use super::{
-    Balancing, LinalgError, balance, check_finite, check_shape, check_square, check_symmetric, fro,
-    symmetrize,
+    Balancing, LinalgError, Parallelism, balance, check_finite, check_shape, check_square,
+    check_symmetric, fro, symmetrize,
 };
 
 /// Solution of `A P + P A^T + Q = 0` with its residuals, measured in the caller's coordinates.
@@ -33,6 +33,7 @@ pub struct LyapunovSolution {
 #[derive(Debug, Clone)]
 pub struct LyapunovSolver {
     a: DMatrix<f64>,
+    par: Parallelism,
     balancing: Option<Balancing>,
     u: DMatrix<f64>,
     t: DMatrix<f64>,
@@ -42,7 +43,7 @@ pub struct LyapunovSolver {
 }
 
 /// `X^T M X` for symmetric `M` (upper triangle computed by faer, then mirrored), times `alpha`.
-fn congruence_t(x: &DMatrix<f64>, m: &DMatrix<f64>, alpha: f64) -> DMatrix<f64> {
+fn congruence_t(x: &DMatrix<f64>, m: &DMatrix<f64>, alpha: f64, par: Parallelism) -> DMatrix<f64> {
     let n = x.ncols();
     let mut tmp = DMatrix::zeros(m.nrows(), n);
     matmul(
@@ -51,7 +52,7 @@ fn congruence_t(x: &DMatrix<f64>, m: &DMatrix<f64>, alpha: f64) -> DMatrix<f64> 
         view(m),
         view(x),
         1.0,
-        par(),
+        par.faer(),
     );
     let mut out = DMatrix::zeros(n, n);
     tri_matmul(
@@ -63,7 +64,7 @@ fn congruence_t(x: &DMatrix<f64>, m: &DMatrix<f64>, alpha: f64) -> DMatrix<f64> 
         view(&tmp),
         BlockStructure::Rectangular,
         alpha,
-        par(),
+        par.faer(),
     );
     mirror_upper(&mut out);
     out
@@ -77,11 +78,21 @@ fn check_q(what: &'static str, q: &DMatrix<f64>, n: usize) -> Result<(), LinalgE
 }
 
 /// Residual measures `(||R||_F/||Q||_F, ||R||_F/(2||A||_F||P||_F+||Q||_F))` of
-/// `R = A P + P A^T + Q`; the first is absolute when `Q = 0`.
+/// `R = A P + P A^T + Q`; the first is absolute when `Q = 0` (products on the current rayon pool).
 pub fn lyapunov_residual(
     a: &DMatrix<f64>,
     p: &DMatrix<f64>,
     q: &DMatrix<f64>,
+) -> Result<(f64, f64), LinalgError> {
+    lyapunov_residual_with(a, p, q, Parallelism::CurrentPool)
+}
+
+/// [`lyapunov_residual`] with the products on the given parallelism.
+pub fn lyapunov_residual_with(
+    a: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    par: Parallelism,
 ) -> Result<(f64, f64), LinalgError> {
     let n = check_square("lyapunov_residual: A", a)?;
     check_shape("lyapunov_residual: P", p, n, n)?;
@@ -93,7 +104,7 @@ pub fn lyapunov_residual(
         view(a),
         view(p),
         1.0,
-        par(),
+        par.faer(),
     );
     let symmetric_p = (0..n).all(|j| (0..j).all(|i| p[(i, j)] == p[(j, i)]));
     let mut r = q.clone();
@@ -111,7 +122,7 @@ pub fn lyapunov_residual(
             view(p),
             view(a).transpose(),
             1.0,
-            par(),
+            par.faer(),
         );
     }
     let (rn, qn) = (fro(&r), fro(q));
@@ -126,6 +137,7 @@ fn finish(
     a: &DMatrix<f64>,
     p: DMatrix<f64>,
     q: &DMatrix<f64>,
+    par: Parallelism,
 ) -> Result<LyapunovSolution, LinalgError> {
     if let Err(LinalgError::NonFinite { .. }) = check_finite("lyapunov: P", &p) {
         return Err(LinalgError::NonFiniteResult {
@@ -133,7 +145,7 @@ fn finish(
             norm: fro(a),
         });
     }
-    let (relative_residual, backward_error) = lyapunov_residual(a, &p, q)?;
+    let (relative_residual, backward_error) = lyapunov_residual_with(a, &p, q, par)?;
     Ok(LyapunovSolution {
         p,
         relative_residual,
@@ -144,8 +156,11 @@ fn finish(
 /// Real Schur form `A = U T U^T`: the deferred-update `dlahqr` port of `schur.rs`; should it
 /// stall, nalgebra's Francis QR, and last one restart of that on `H A H` with a fixed
 /// Householder reflector `H`.
-fn real_schur(a: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LinalgError> {
-    if let Some(zt) = super::schur::real_schur(a) {
+fn real_schur(
+    a: &DMatrix<f64>,
+    par: Parallelism,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), LinalgError> {
+    if let Some(zt) = super::schur::real_schur(a, par) {
         return Ok(zt);
     }
     let n = a.nrows();
@@ -194,18 +209,25 @@ fn block_eigenvalues(t: &DMatrix<f64>, atoms: &[usize]) -> Vec<Complex<f64>> {
 }
 
 impl LyapunovSolver {
-    /// Factorises `A = U T U^T` for repeated solves of `A P + P A^T + Q = 0`.
+    /// Factorises `A = U T U^T` for repeated solves of `A P + P A^T + Q = 0` (on the current
+    /// rayon pool, [`Parallelism::CurrentPool`]).
     pub fn new(a: &DMatrix<f64>) -> Result<Self, LinalgError> {
-        Self::build(a, false)
+        Self::with_parallelism(a, false, Parallelism::CurrentPool)
     }
 
     /// As [`LyapunovSolver::new`], but balances `A` first (LAPACK `dgebal` scaling); each
     /// solve uses `A_b = D^{-1} A D`, `Q_b = D^{-1} Q D^{-1}` and returns `P = D P_b D`.
     pub fn new_balanced(a: &DMatrix<f64>) -> Result<Self, LinalgError> {
-        Self::build(a, true)
+        Self::with_parallelism(a, true, Parallelism::CurrentPool)
     }
 
-    fn build(a: &DMatrix<f64>, balanced: bool) -> Result<Self, LinalgError> {
+    /// [`LyapunovSolver::new`] (`balanced` false) or [`LyapunovSolver::new_balanced`] (true),
+    /// factorising and later solving with the given parallelism.
+    pub fn with_parallelism(
+        a: &DMatrix<f64>,
+        balanced: bool,
+        par: Parallelism,
+    ) -> Result<Self, LinalgError> {
         let n = check_square("lyapunov: A", a)?;
         check_finite("lyapunov: A", a)?;
         let (ab, balancing) = if balanced {
@@ -217,7 +239,7 @@ impl LyapunovSolver {
         let (u, mut t) = if n == 0 {
             (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0))
         } else {
-            real_schur(&ab)?
+            real_schur(&ab, par)?
         };
         let atoms = diagonal_blocks(&mut t)?;
         let eigenvalues = block_eigenvalues(&t, &atoms);
@@ -250,6 +272,7 @@ impl LyapunovSolver {
         }
         Ok(LyapunovSolver {
             a: a.clone(),
+            par,
             balancing,
             u,
             t,
@@ -284,14 +307,14 @@ impl LyapunovSolver {
         };
         let mut qs = qb;
         mirror_upper(&mut qs);
-        let mut y = congruence_t(&self.u, &qs, -1.0);
-        solve_quasi_triangular(&self.t, &self.atoms, &mut y);
-        let pb = congruence_t(&self.u.transpose(), &y, 1.0);
+        let mut y = congruence_t(&self.u, &qs, -1.0, self.par);
+        solve_quasi_triangular(&self.t, &self.atoms, &mut y, self.par);
+        let pb = congruence_t(&self.u.transpose(), &y, 1.0, self.par);
         let p = match &self.balancing {
             Some(d) => d.from_balanced_sym(&pb)?,
             None => pb,
         };
-        finish(&self.a, p, q)
+        finish(&self.a, p, q, self.par)
     }
 }
 
@@ -317,22 +340,22 @@ pub fn lyapunov_balanced(
 const SIGN_MAX_ITER: usize = 100;
 
 /// Inverse and `ln|det|` of `A` by partial-pivoting LU (faer); errors when singular.
-fn inverse_logdet(a: &Mat<f64>) -> Result<(Mat<f64>, f64), LinalgError> {
+fn inverse_logdet(a: &Mat<f64>, par: Par) -> Result<(Mat<f64>, f64), LinalgError> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::lu::partial_pivoting::{factor, inverse};
     let n = a.nrows();
     let mut lu = a.clone();
     let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
     let mut mem = MemBuffer::new(
-        factor::lu_in_place_scratch::<usize, f64>(n, n, par(), Default::default())
-            .or(inverse::inverse_scratch::<usize, f64>(n, par())),
+        factor::lu_in_place_scratch::<usize, f64>(n, n, par, Default::default())
+            .or(inverse::inverse_scratch::<usize, f64>(n, par)),
     );
     let stack = MemStack::new(&mut mem);
     let (_, perm) = factor::lu_in_place(
         lu.as_mut(),
         &mut fwd,
         &mut bwd,
-        par(),
+        par,
         stack,
         Default::default(),
     );
@@ -349,14 +372,19 @@ fn inverse_logdet(a: &Mat<f64>) -> Result<(Mat<f64>, f64), LinalgError> {
         logdet += d.ln();
     }
     let mut inv = Mat::zeros(n, n);
-    inverse::inverse(inv.as_mut(), lu.as_ref(), lu.as_ref(), perm, par(), stack);
+    inverse::inverse(inv.as_mut(), lu.as_ref(), lu.as_ref(), perm, par, stack);
     Ok((inv, logdet))
 }
 
 /// Newton iteration for the matrix sign function with determinant scaling on
 /// `[[A, Q], [0, -A^T]]`, Roberts (1971) / Byers (1987): `A_k -> -I`, `Q_k -> 2 P`.
-fn sign_solve(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, LinalgError> {
+fn sign_solve(
+    a: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    par: Parallelism,
+) -> Result<DMatrix<f64>, LinalgError> {
     let n = a.nrows();
+    let fpar = par.faer();
     if n == 0 {
         return Ok(DMatrix::zeros(0, 0));
     }
@@ -366,7 +394,7 @@ fn sign_solve(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, Linalg
     let (mut scaling, mut finishing) = (true, false);
     let mut e_prev = f64::INFINITY;
     for it in 1..=SIGN_MAX_ITER {
-        let (inv, logdet) = inverse_logdet(&ak)?;
+        let (inv, logdet) = inverse_logdet(&ak, fpar)?;
         let c = if scaling {
             (-logdet / n as f64).exp()
         } else {
@@ -380,7 +408,7 @@ fn sign_solve(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, Linalg
             inv.as_ref(),
             qk.as_ref(),
             1.0,
-            par(),
+            fpar,
         );
         let mut qn = Mat::zeros(n, n);
         tri_matmul(
@@ -392,7 +420,7 @@ fn sign_solve(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, Linalg
             inv.as_ref().transpose(),
             BlockStructure::Rectangular,
             0.5 / c,
-            par(),
+            fpar,
         );
         let (mut e, mut d) = (0.0, 0.0);
         for j in 0..n {
@@ -452,15 +480,10 @@ fn sign_solve(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, Linalg
 }
 
 /// Solves `A P + P A^T + Q = 0` for stable `A` by the scaled sign-function iteration
-/// (Roberts 1971, Byers 1987; LU inverses and matmuls on faer, no Schur form).
+/// (Roberts 1971, Byers 1987; LU inverses and matmuls on faer, no Schur form), on the current
+/// rayon pool.
 pub fn lyapunov_sign(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<LyapunovSolution, LinalgError> {
-    let n = check_square("lyapunov_sign: A", a)?;
-    check_finite("lyapunov_sign: A", a)?;
-    check_q("lyapunov_sign: Q", q, n)?;
-    let mut qs = q.clone();
-    mirror_upper(&mut qs);
-    let p = sign_solve(a, &qs)?;
-    finish(a, p, q)
+    lyapunov_sign_with(a, q, false, Parallelism::CurrentPool)
 }
 
 /// [`lyapunov_sign`] after `dgebal` balancing of `A` (`P = D P_b D`); residuals in original coordinates.
@@ -468,14 +491,32 @@ pub fn lyapunov_sign_balanced(
     a: &DMatrix<f64>,
     q: &DMatrix<f64>,
 ) -> Result<LyapunovSolution, LinalgError> {
+    lyapunov_sign_with(a, q, true, Parallelism::CurrentPool)
+}
+
+/// [`lyapunov_sign`] (`balanced` false) or [`lyapunov_sign_balanced`] (true) with the given
+/// parallelism.
+pub fn lyapunov_sign_with(
+    a: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    balanced: bool,
+    par: Parallelism,
+) -> Result<LyapunovSolution, LinalgError> {
     let n = check_square("lyapunov_sign: A", a)?;
     check_finite("lyapunov_sign: A", a)?;
     check_q("lyapunov_sign: Q", q, n)?;
-    let (ab, d) = balance(a)?;
-    let mut qb = d.to_balanced_sym(q)?;
-    mirror_upper(&mut qb);
-    let pb = sign_solve(&ab, &qb)?;
-    finish(a, d.from_balanced_sym(&pb)?, q)
+    if balanced {
+        let (ab, d) = balance(a)?;
+        let mut qb = d.to_balanced_sym(q)?;
+        mirror_upper(&mut qb);
+        let pb = sign_solve(&ab, &qb, par)?;
+        finish(a, d.from_balanced_sym(&pb)?, q, par)
+    } else {
+        let mut qs = q.clone();
+        mirror_upper(&mut qs);
+        let p = sign_solve(a, &qs, par)?;
+        finish(a, p, q, par)
+    }
 }
 
 #[cfg(test)]
@@ -619,6 +660,14 @@ mod tests {
             })
         };
         let reference = run(1);
+        let seq = Parallelism::Sequential;
+        let bs_seq = LyapunovSolver::with_parallelism(&a, false, seq)
+            .unwrap()
+            .solve(&q)
+            .unwrap();
+        assert!(reference.0 == bs_seq.p, "BS differs when sequential");
+        let sign_seq = lyapunov_sign_with(&a, &q, false, seq).unwrap();
+        assert!(reference.1 == sign_seq.p, "sign differs when sequential");
         for threads in [2, 3] {
             let other = run(threads);
             assert!(reference.0 == other.0, "BS differs with {threads} threads");

@@ -7,22 +7,30 @@
 //!   quasi-triangular solve), or by the sign-function iteration.
 //! * [`expm`](mod@expm): `e^A`, Van Loan's exact noise discretisation, zero-order hold.
 //!
-//! Results are deterministic: bit-identical for any rayon thread count.
+//! Results are deterministic: bit-identical for any rayon thread count. Routines that run in
+//! parallel take a [`Parallelism`] (default: the rayon pool the call runs in, which the host
+//! program chooses); nothing here sets a global. faer is used only inside this module; every
+//! public function takes and returns nalgebra types.
+#![deny(unsafe_code)]
 
 pub mod arnoldi;
 pub mod balance;
+pub mod dense;
 pub mod eigen;
 pub mod error;
 pub mod expm;
 mod faer_bridge;
 pub mod lyapunov;
+mod parallelism;
 mod schur;
+#[allow(unsafe_code)]
+mod simd;
 pub mod sparse;
 pub mod state_space;
 mod sylvester;
 
 pub use balance::{Balancing, balance};
-pub use eigen::{EigenDecomposition, eigen};
+pub use eigen::{EigenDecomposition, eigen, eigenpairs};
 pub use error::LinalgError;
 pub use expm::{
     expm, expm_balanced, van_loan, van_loan_balanced, zoh, zoh_balanced, zoh_input,
@@ -30,8 +38,9 @@ pub use expm::{
 };
 pub use lyapunov::{
     LyapunovSolution, LyapunovSolver, lyapunov, lyapunov_balanced, lyapunov_residual,
-    lyapunov_sign, lyapunov_sign_balanced,
+    lyapunov_residual_with, lyapunov_sign, lyapunov_sign_balanced, lyapunov_sign_with,
 };
+pub use parallelism::Parallelism;
 pub use state_space::{StateSpace, StateSpaceError};
 
 use nalgebra::DMatrix;
@@ -123,14 +132,6 @@ pub(crate) fn symmetrize(a: &mut DMatrix<f64>) {
             a[(j, i)] = v;
         }
     }
-}
-
-/// Make faer's kernels sequential. faer's eigen-solvers and matrix products split their work
-/// across threads in a way that changes the rounding with the thread count; ambfdi parallelises
-/// over independent jobs instead, so that the same inputs give bit-identical results on any
-/// number of threads. Called before every faer decomposition the pipeline uses.
-pub fn sequential() {
-    faer::set_global_parallelism(faer::Par::Seq);
 }
 
 /// Seeded test matrices shared by the unit tests of this module.

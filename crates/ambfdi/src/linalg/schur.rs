@@ -14,6 +14,9 @@ use faer::{Conj, Mat, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+use super::Parallelism;
+use super::simd::{self, Reflector, cols2, cols3};
+
 /// `dlahqr` exceptional-shift constants.
 const KEXSH: usize = 10;
 const DAT1: f64 = 0.75;
@@ -26,40 +29,15 @@ const LAZY_BLOCK: usize = 32;
 /// so that the parallel paths are exercised).
 const PAR_MIN_WORK: usize = if cfg!(test) { 1 << 10 } else { 1 << 22 };
 
-/// One 2- or 3-element Householder reflector `I - t1 [1 v2 v3]^T [1 v2 v3]` at rows `k..k+nr`.
-#[derive(Clone, Copy)]
-struct Reflector {
-    k: usize,
-    nr: usize,
-    v2: f64,
-    v3: f64,
-    t1: f64,
-}
-
-impl Reflector {
-    /// Applies the reflector to entries `k..k+nr` of one contiguous vector.
-    #[inline(always)]
-    fn apply(&self, x: &mut [f64]) {
-        let (t1, v2, v3) = (self.t1, self.v2, self.v3);
-        let k = self.k;
-        if self.nr == 3 {
-            let sum = x[k] + v2 * x[k + 1] + v3 * x[k + 2];
-            x[k] -= sum * t1;
-            x[k + 1] -= sum * (t1 * v2);
-            x[k + 2] -= sum * (t1 * v3);
-        } else {
-            let sum = x[k] + v2 * x[k + 1];
-            x[k] -= sum * t1;
-            x[k + 1] -= sum * (t1 * v2);
-        }
-    }
-}
-
-/// Real Schur form `(Z, T)` with `A = Z T Z^T`; `None` when the QR iteration stalls.
-pub(crate) fn real_schur(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+/// Real Schur form `(Z, T)` with `A = Z T Z^T`; `None` when the QR iteration stalls. The
+/// deferred updates of the QR sweeps run on `par`; the result does not depend on it.
+pub(crate) fn real_schur(
+    a: &DMatrix<f64>,
+    par: Parallelism,
+) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     let n = a.nrows();
     let (mut h, mut z) = hessenberg(a);
-    if !francis_qr(h.as_mut_slice(), z.as_mut_slice(), n) {
+    if !francis_qr(h.as_mut_slice(), z.as_mut_slice(), n, par) {
         return None;
     }
     Some((z, h))
@@ -145,7 +123,7 @@ fn dlarfg(alpha: f64, x: &mut [f64]) -> (f64, f64) {
 /// contiguous columns of length `n`): the deferred/lazy row operations. The reflectors chain
 /// through each column, so `GROUP` independent columns are interleaved to hide that latency;
 /// parallel over column chunks when the work is large (disjoint columns: deterministic).
-fn apply_to_vectors(data: &mut [f64], n: usize, refl: &[Reflector]) {
+fn apply_to_vectors(data: &mut [f64], n: usize, refl: &[Reflector], par: Parallelism) {
     if data.is_empty() || refl.is_empty() {
         return;
     }
@@ -161,12 +139,10 @@ fn apply_to_vectors(data: &mut [f64], n: usize, refl: &[Reflector]) {
     };
     let cols = data.len() / n;
     let work = cols * refl.len() * 6;
-    if work < PAR_MIN_WORK || rayon::current_num_threads() == 1 {
+    if work < PAR_MIN_WORK || par.threads() == 1 {
         run(data);
     } else {
-        let per = cols
-            .div_ceil(2 * rayon::current_num_threads())
-            .next_multiple_of(GROUP);
+        let per = cols.div_ceil(2 * par.threads()).next_multiple_of(GROUP);
         data.par_chunks_mut(per * n).for_each(run);
     }
 }
@@ -187,133 +163,45 @@ fn apply_to_columns(a: &mut [f64], n: usize, r: &Reflector, lo: usize, hi: usize
     }
 }
 
-#[inline(always)]
-fn cols3(c0: &mut [f64], c1: &mut [f64], c2: &mut [f64], r: &Reflector) {
-    let (t1, v2, v3) = (r.t1, r.v2, r.v3);
-    let (t2, t3) = (t1 * v2, t1 * v3);
-    for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
-        let sum = *x0 + v2 * *x1 + v3 * *x2;
-        *x0 -= sum * t1;
-        *x1 -= sum * t2;
-        *x2 -= sum * t3;
-    }
-}
-
-#[inline(always)]
-fn cols2(c0: &mut [f64], c1: &mut [f64], r: &Reflector) {
-    let (t1, v2) = (r.t1, r.v2);
-    let t2 = t1 * v2;
-    for (x0, x1) in c0.iter_mut().zip(c1.iter_mut()) {
-        let sum = *x0 + v2 * *x1;
-        *x0 -= sum * t1;
-        *x1 -= sum * t2;
-    }
-}
-
-/// Raw column-major storage shared by tasks that touch disjoint row ranges.
-#[derive(Clone, Copy)]
-struct SharedRows {
-    ptr: *mut f64,
-    n: usize,
-}
-// SAFETY: every task created in `apply_vertical` writes only its own row range [r0, r1).
-unsafe impl Send for SharedRows {}
-unsafe impl Sync for SharedRows {}
-
-impl SharedRows {
-    /// Rows `r0..r0+len` of column `c`.
-    ///
-    /// # Safety
-    /// `c < n`, `r0 + len <= n`, the storage holds `n * n` elements, and no other live
-    /// reference overlaps the returned range.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn col(&self, c: usize, r0: usize, len: usize) -> &mut [f64] {
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(c * self.n + r0), len) }
-    }
-}
-
 /// Rows per task of the deferred right-side (vertical) updates.
 const ROW_CHUNK: usize = 64;
-
-/// Rows `r0..r1` of [`apply_vertical`], dispatched to AVX-512/AVX2 code where available
-/// (elementwise operations only, so the results are the same bits on every path).
-fn vertical_chunk(shared: SharedRows, refl: &[Reflector], r0: usize, r1: usize, full: bool) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked above).
-            return unsafe { vertical_chunk_avx512(shared, refl, r0, r1, full) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked above).
-            return unsafe { vertical_chunk_avx2(shared, refl, r0, r1, full) };
-        }
-    }
-    vertical_chunk_impl(shared, refl, r0, r1, full)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn vertical_chunk_avx512(shared: SharedRows, refl: &[Reflector], r0: usize, r1: usize, full: bool) {
-    vertical_chunk_impl(shared, refl, r0, r1, full)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn vertical_chunk_avx2(shared: SharedRows, refl: &[Reflector], r0: usize, r1: usize, full: bool) {
-    vertical_chunk_impl(shared, refl, r0, r1, full)
-}
-
-#[inline(always)]
-fn vertical_chunk_impl(shared: SharedRows, refl: &[Reflector], r0: usize, r1: usize, full: bool) {
-    for r in refl {
-        let hi = if full { r1 } else { r1.min(r.k + 1) };
-        if hi <= r0 {
-            continue;
-        }
-        let len = hi - r0;
-        // SAFETY: columns r.k, r.k+1, r.k+2 < n are distinct, rows r0..hi lie inside this
-        // task's chunk, and the storage has n*n elements (asserted in `apply_vertical`).
-        unsafe {
-            if r.nr == 3 {
-                let (c0, c1) = (shared.col(r.k, r0, len), shared.col(r.k + 1, r0, len));
-                cols3(c0, c1, shared.col(r.k + 2, r0, len), r);
-            } else {
-                cols2(shared.col(r.k, r0, len), shared.col(r.k + 1, r0, len), r);
-            }
-        }
-    }
-}
 
 /// Applies a sweep's reflectors from the right, in order, to rows `0..n` (`full`, for `Z`)
 /// or rows `0..=k` (for `H`: the part above each bulge) of columns `k..k+nr`; row chunks
 /// keep the touched columns in cache and run in parallel (disjoint rows: deterministic).
-fn apply_vertical(a: &mut [f64], n: usize, refl: &[Reflector], full: bool) {
-    let Some(kmax) = refl.iter().map(|r| r.k).max() else {
+fn apply_vertical(a: &mut [f64], n: usize, refl: &[Reflector], full: bool, par: Parallelism) {
+    let (Some(c0), Some(kmax), Some(c1)) = (
+        refl.iter().map(|r| r.k).min(),
+        refl.iter().map(|r| r.k).max(),
+        refl.iter().map(|r| r.k + r.nr).max(),
+    ) else {
         return;
     };
     let rows = if full { n } else { kmax + 1 };
-    let shared = SharedRows {
-        ptr: a.as_mut_ptr(),
-        n,
-    };
-    assert!(a.len() >= n * n && refl.iter().all(|r| r.k + r.nr <= n));
-    let task = |chunk: usize| {
-        let (r0, r1) = (chunk * ROW_CHUNK, ((chunk + 1) * ROW_CHUNK).min(rows));
-        vertical_chunk(shared, refl, r0, r1, full);
-    };
     let chunks = rows.div_ceil(ROW_CHUNK);
+    // chunk c owns rows c*ROW_CHUNK.. of the columns c0..c1 the reflectors touch
+    let mut pieces: Vec<Vec<&mut [f64]>> =
+        (0..chunks).map(|_| Vec::with_capacity(c1 - c0)).collect();
+    for col in a[c0 * n..c1 * n].chunks_exact_mut(n) {
+        for (piece, rows_of_chunk) in pieces.iter_mut().zip(col[..rows].chunks_mut(ROW_CHUNK)) {
+            piece.push(rows_of_chunk);
+        }
+    }
+    let task = |(chunk, cols): (usize, &mut Vec<&mut [f64]>)| {
+        let (r0, r1) = (chunk * ROW_CHUNK, ((chunk + 1) * ROW_CHUNK).min(rows));
+        simd::vertical_chunk(cols, c0, refl, r0, r1, full);
+    };
     let work = rows * refl.len() * 6;
-    if work < PAR_MIN_WORK || chunks < 2 || rayon::current_num_threads() == 1 {
-        (0..chunks).for_each(task);
+    if work < PAR_MIN_WORK || chunks < 2 || par.threads() == 1 {
+        pieces.iter_mut().enumerate().for_each(task);
     } else {
-        (0..chunks).into_par_iter().for_each(task);
+        pieces.par_iter_mut().enumerate().for_each(task);
     }
 }
 
 /// Francis double-shift QR on the Hessenberg `h` (`n x n`, column-major), accumulating into
 /// `z` (column-major), LAPACK `dlahqr` with `wantt = wantz = true`. Returns `false` on stagnation.
-fn francis_qr(h: &mut [f64], z: &mut [f64], n: usize) -> bool {
+fn francis_qr(h: &mut [f64], z: &mut [f64], n: usize, par: Parallelism) -> bool {
     if n <= 1 {
         return true;
     }
@@ -439,7 +327,7 @@ fn francis_qr(h: &mut [f64], z: &mut [f64], n: usize) -> bool {
                 let nr = 3.min(i - k + 1);
                 if cur_end < (k + 3).min(i + 1) {
                     let new_end = (cur_end + LAZY_BLOCK).max(k + 3).min(i + 1);
-                    apply_to_vectors(&mut h[cur_end * n..new_end * n], n, &refl);
+                    apply_to_vectors(&mut h[cur_end * n..new_end * n], n, &refl, par);
                     cur_end = new_end;
                 }
                 if k > m {
@@ -477,9 +365,9 @@ fn francis_qr(h: &mut [f64], z: &mut [f64], n: usize) -> bool {
             }
             // deferred: columns not yet current (incl. right of the window), the rows 0..=k
             // above each bulge, and Z
-            apply_to_vectors(&mut h[cur_end * n..], n, &refl);
-            apply_vertical(h, n, &refl, false);
-            apply_vertical(z, n, &refl, true);
+            apply_to_vectors(&mut h[cur_end * n..], n, &refl, par);
+            apply_vertical(h, n, &refl, false, par);
+            apply_vertical(z, n, &refl, true, par);
         }
         if !converged {
             return false;
@@ -499,7 +387,7 @@ mod tests {
 
     fn check(a: &DMatrix<f64>) {
         let n = a.nrows();
-        let (z, t) = real_schur(a).expect("converges");
+        let (z, t) = real_schur(a, Parallelism::CurrentPool).expect("converges");
         let rec = (&z * &t * z.transpose() - a).norm() / a.norm().max(f64::MIN_POSITIVE);
         let orth = (z.transpose() * &z - DMatrix::identity(n, n)).norm();
         assert!(
@@ -553,9 +441,14 @@ mod tests {
                 .num_threads(t)
                 .build()
                 .unwrap()
-                .install(|| real_schur(&a).unwrap())
+                .install(|| real_schur(&a, Parallelism::CurrentPool).unwrap())
         };
         let r1 = run(1);
+        let seq = real_schur(&a, Parallelism::Sequential).unwrap();
+        assert!(
+            r1.0 == seq.0 && r1.1 == seq.1,
+            "Schur differs when sequential"
+        );
         for t in [2, 3] {
             let rt = run(t);
             assert!(

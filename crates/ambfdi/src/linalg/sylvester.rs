@@ -7,15 +7,22 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, MatMut, MatRef};
 use nalgebra::DMatrix;
 
-use super::faer_bridge::{mirror_upper, par, view};
+use super::Parallelism;
+use super::faer_bridge::{mirror_upper, view};
 
 /// `dst += alpha * lhs * rhs`; sequential when `dst` is a single row or column, since faer's
 /// parallel matrix-vector product splits the inner dimension (thread-count dependent sums).
-fn gemm_add(dst: MatMut<'_, f64>, lhs: MatRef<'_, f64>, rhs: MatRef<'_, f64>, alpha: f64) {
+fn gemm_add(
+    dst: MatMut<'_, f64>,
+    lhs: MatRef<'_, f64>,
+    rhs: MatRef<'_, f64>,
+    alpha: f64,
+    par: Parallelism,
+) {
     let p = if dst.nrows() <= 1 || dst.ncols() <= 1 {
         faer::Par::Seq
     } else {
-        par()
+        par.faer()
     };
     matmul(dst, Accum::Add, lhs, rhs, alpha, p);
 }
@@ -25,7 +32,12 @@ const NB: usize = 64;
 
 /// Solves the quasi-triangular Lyapunov equation `T Y + Y T^T = C` in place (`C` symmetric);
 /// blocked column sweep from the last panel, Bartels & Stewart (1972), with faer matmul updates.
-pub(crate) fn solve_quasi_triangular(t: &DMatrix<f64>, atoms: &[usize], w: &mut DMatrix<f64>) {
+pub(crate) fn solve_quasi_triangular(
+    t: &DMatrix<f64>,
+    atoms: &[usize],
+    w: &mut DMatrix<f64>,
+    par: Parallelism,
+) {
     let n = t.nrows();
     if n == 0 {
         return;
@@ -71,7 +83,7 @@ pub(crate) fn solve_quasi_triangular(t: &DMatrix<f64>, atoms: &[usize], w: &mut 
         // W[0:k0, K] -= T[0:k0, K] Y_KK
         let skk = MatRef::from_column_major_slice(&diag[..kw * kw], kw, kw);
         let t1k = tv.submatrix(0, k0, k0, kw);
-        gemm_add(x.rb_mut(), t1k, skk, -1.0);
+        gemm_add(x.rb_mut(), t1k, skk, -1.0, par);
         // T11 X + X T_KK^T = W[0:k0, K], row blocks from the bottom
         for pi in (0..pk).rev() {
             let (ia, ib) = (panels[pi], panels[pi + 1]);
@@ -92,7 +104,7 @@ pub(crate) fn solve_quasi_triangular(t: &DMatrix<f64>, atoms: &[usize], w: &mut 
             if i0 > 0 {
                 let xb = MatRef::from_column_major_slice(&buf[..iw * kw], iw, kw);
                 let ti = tv.submatrix(0, i0, i0, iw);
-                gemm_add(x.rb_mut().subrows_mut(0, i0), ti, xb, -1.0);
+                gemm_add(x.rb_mut().subrows_mut(0, i0), ti, xb, -1.0, par);
             }
         }
         // deferred symmetric rank-2kw update of the leading block (upper triangle only)
@@ -108,7 +120,7 @@ pub(crate) fn solve_quasi_triangular(t: &DMatrix<f64>, atoms: &[usize], w: &mut 
                 r.transpose(),
                 BlockStructure::Rectangular,
                 -1.0,
-                par(),
+                par.faer(),
             );
         }
     }
@@ -430,8 +442,11 @@ mod tests {
             let atoms = diagonal_blocks(&mut t).unwrap();
             let c = low_rank_q(n, 3, 53);
             let mut y = c.clone();
-            solve_quasi_triangular(&t, &atoms, &mut y);
+            solve_quasi_triangular(&t, &atoms, &mut y, Parallelism::CurrentPool);
             assert_eq!(y, y.transpose());
+            let mut y1 = c.clone();
+            solve_quasi_triangular(&t, &atoms, &mut y1, Parallelism::Sequential);
+            assert_eq!(y, y1, "n={n}: sequential and parallel differ");
             let r = &t * &y + &y * t.transpose() - &c;
             let scale = 2.0 * t.norm() * y.norm() + c.norm();
             assert!(r.norm() / scale < 10.0 * n as f64 * f64::EPSILON, "n={n}");

@@ -4,6 +4,8 @@
 use nalgebra::{Complex, DMatrix};
 
 use super::SimulationError;
+use crate::linalg::dense::inverse_complex;
+use crate::linalg::eigenpairs;
 
 /// Modal transformation of a balanced state matrix: representative eigenpairs (one per
 /// conjugate pair, plus the real ones) with weights 2 (pairs) or 1 (real).
@@ -33,19 +35,13 @@ impl ModalBasis {
     /// # Errors
     /// [`SimulationError::Linalg`] when the eigen-decomposition fails or V is singular.
     pub fn new(a_b: &DMatrix<f64>) -> Result<Self, SimulationError> {
-        crate::linalg::sequential();
         let n = a_b.nrows();
-        let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a_b[(i, j)]);
-        let evd = fa
-            .eigen()
-            .map_err(|e| SimulationError::Linalg(format!("eigen-decomposition failed: {e:?}")))?;
-        let s = evd.S();
-        let u = evd.U();
-        let scale = (0..n).map(|i| s[i].norm()).fold(0.0, f64::max).max(1.0);
+        let (s, u) = eigenpairs(a_b)
+            .map_err(|e| SimulationError::Linalg(format!("eigen-decomposition failed: {e}")))?;
+        let scale = s.iter().map(|l| l.norm()).fold(0.0, f64::max).max(1.0);
         // Representatives in a deterministic order: real ones, then Im > 0 by index.
         let mut reps: Vec<(usize, bool)> = Vec::new();
-        for i in 0..n {
-            let l = s[i];
+        for (i, l) in s.iter().enumerate() {
             if l.im.abs() <= 1e-13 * scale {
                 reps.push((i, true));
             } else if l.im > 0.0 {
@@ -86,10 +82,7 @@ impl ModalBasis {
                 col += 2;
             }
         }
-        let fv = faer::Mat::<Complex<f64>>::from_fn(n, n, |i, j| vfull[(i, j)]);
-        use faer::linalg::solvers::DenseSolveCore;
-        let inv = fv.partial_piv_lu().inverse();
-        let winv = DMatrix::from_fn(n, n, |i, j| inv[(i, j)]);
+        let winv = inverse_complex(&vfull);
         if winv.iter().any(|c| !c.re.is_finite() || !c.im.is_finite()) {
             return Err(SimulationError::Linalg(
                 "the eigenvector matrix is singular".into(),

@@ -1,11 +1,12 @@
 //! The fast stepper: the discrete loop in real modal coordinates, stepped a block of samples at a
 //! time. Per block of B samples: `U = G H` (noise input of B columns of standard normals), the
 //! diagonal recurrence `z_{k+1} = mu z_k + u_k` per complex mode, and `Y^T = Z^T C^T`, both
-//! products by faer's matrix multiply (sequential, so results do not depend on thread count).
+//! products by `linalg::dense` (faer's matrix multiply, sequential, so results do not depend on
+//! thread count).
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, Par};
 use nalgebra::{Complex, DMatrix};
+
+use crate::linalg::dense::{mul_into, tr_mul_into};
 
 use super::modal::ModalBasis;
 
@@ -21,9 +22,9 @@ pub struct BlockStepper {
     mu_re: Vec<f64>,
     mu_im: Vec<f64>,
     /// Noise input (2k x r): rows Re then Im.
-    g: Mat<f64>,
+    g: DMatrix<f64>,
     /// Output transposed (2k x nch): `y = c_re . Re z - c_im . Im z` with weights folded in.
-    ct: Mat<f64>,
+    ct: DMatrix<f64>,
     z_re: Vec<f64>,
     z_im: Vec<f64>,
     /// Work: noise input of a block (2k x B, column-major).
@@ -40,7 +41,7 @@ impl BlockStepper {
         let nch = c_b.nrows();
         let mu: Vec<Complex<f64>> = basis.lambda.iter().map(|l| (l * h).exp()).collect();
         let gm = &basis.w * l_b.map(|v| Complex::new(v, 0.0)); // k x r
-        let g = Mat::<f64>::from_fn(2 * k, r, |i, j| {
+        let g = DMatrix::<f64>::from_fn(2 * k, r, |i, j| {
             if i < k {
                 gm[(i, j)].re
             } else {
@@ -48,7 +49,7 @@ impl BlockStepper {
             }
         });
         let cm = c_b.map(|v| Complex::new(v, 0.0)) * &basis.v; // nch x k
-        let ct = Mat::<f64>::from_fn(2 * k, nch, |i, ch| {
+        let ct = DMatrix::<f64>::from_fn(2 * k, nch, |i, ch| {
             if i < k {
                 basis.weight[i] * cm[(ch, i)].re
             } else {
@@ -96,9 +97,7 @@ impl BlockStepper {
         debug_assert!(b <= BLOCK && eta.len() >= r * b && y.len() >= self.nch * b);
         let k2 = 2 * k;
         if r > 0 {
-            let h = faer::MatRef::from_column_major_slice(&eta[..r * b], r, b);
-            let u = faer::MatMut::from_column_major_slice_mut(&mut self.u[..k2 * b], k2, b);
-            matmul(u, Accum::Replace, self.g.as_ref(), h, 1.0, Par::Seq);
+            mul_into(&mut self.u, &self.g, eta, b);
         } else {
             self.u[..k2 * b].iter_mut().for_each(|v| *v = 0.0);
         }
@@ -117,15 +116,6 @@ impl BlockStepper {
             }
         }
         // Y^T (b x nch) = Z^T (b x 2k) * Ct (2k x nch), written channel-major into y.
-        let zb = faer::MatRef::from_column_major_slice(&self.zb[..k2 * b], k2, b);
-        let yt = faer::MatMut::from_column_major_slice_mut(&mut y[..self.nch * b], b, self.nch);
-        matmul(
-            yt,
-            Accum::Replace,
-            zb.transpose(),
-            self.ct.as_ref(),
-            1.0,
-            Par::Seq,
-        );
+        tr_mul_into(y, &self.zb, b, &self.ct);
     }
 }
