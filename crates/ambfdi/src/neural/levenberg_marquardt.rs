@@ -1,7 +1,8 @@
 //! Levenberg–Marquardt training of an [`Mlp`] on the mean squared error (as MATLAB's `trainlm`).
 //!
 //! Levenberg (1944), Marquardt (1963); Hagan & Menhaj (1994) for the MLP Jacobian. Each
-//! iteration solves (JᵀJ + μI) Δp = −Jᵀe by Cholesky; a step is accepted if the error drops
+//! iteration solves (JᵀJ + μI) Δp = −Jᵀe by nalgebra's Cholesky factorisation (Golub & Van Loan,
+//! *Matrix Computations*, 4th ed., Alg. 4.2.1); a step is accepted if the error drops
 //! (then μ ← μ·`mu_decrease`), otherwise μ ← μ·`mu_increase` and the step is recomputed
 //! (a numerically indefinite JᵀJ + μI also counts as a rejected step).
 //! Independent restarts from seeded Nguyen–Widrow initialisations may run in parallel; each run
@@ -10,7 +11,7 @@
 
 use std::fmt;
 
-use nalgebra::{DMatrix, DMatrixView};
+use nalgebra::{Cholesky, DMatrix, DMatrixView, DVectorViewMut};
 use rand::{SeedableRng, rngs::ChaCha8Rng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -259,7 +260,6 @@ struct Workspace {
     jac: Vec<f64>,
     grad: Vec<f64>,
     hess: DMatrix<f64>,
-    chol: Vec<f64>,
     step: Vec<f64>,
     act: Vec<f64>,
     out: Vec<f64>,
@@ -274,7 +274,6 @@ impl Workspace {
             jac: vec![0.0; n * p],
             grad: vec![0.0; p],
             hess: DMatrix::zeros(p, p),
-            chol: vec![0.0; p * p],
             step: vec![0.0; p],
             act: vec![0.0; n * mlp.n_hidden()],
             out: vec![0.0; n],
@@ -346,64 +345,21 @@ impl Workspace {
         }
     }
 
-    /// Solves (H + μI) Δp = −g into `step`; false if the matrix is not numerically positive definite.
+    /// Solves (H + μI) Δp = −g into `step` (Cholesky of the lower triangle of H + μI); false if
+    /// the matrix is not numerically positive definite or the step is not finite.
     fn solve(&mut self, mu: f64) -> bool {
-        let p = self.p;
-        let h = self.hess.as_slice();
-        // Row j of the upper triangle of H + μI (row-major) is column j of H's lower part.
-        for j in 0..p {
-            self.chol[j * p + j..(j + 1) * p].copy_from_slice(&h[j * p + j..(j + 1) * p]);
-            self.chol[j * p + j] += mu;
+        let mut m = self.hess.clone();
+        for j in 0..self.p {
+            m[(j, j)] += mu;
         }
-        if !cholesky_in_place(&mut self.chol, p) {
+        let Some(chol) = Cholesky::new(m) else {
             return false;
-        }
+        };
         for (s, g) in self.step.iter_mut().zip(&self.grad) {
             *s = -g;
         }
-        cholesky_solve(&self.chol, p, &mut self.step);
+        chol.solve_mut(&mut DVectorViewMut::from_slice(&mut self.step, self.p));
         self.step.iter().all(|v| v.is_finite())
-    }
-}
-
-/// In-place Cholesky factorisation A = UᵀU of the upper triangle of a row-major SPD matrix
-/// (outer-product form with contiguous row updates); false if not numerically positive definite.
-fn cholesky_in_place(a: &mut [f64], p: usize) -> bool {
-    for k in 0..p {
-        let d = a[k * p + k];
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let r = d.sqrt();
-        a[k * p + k] = r;
-        for v in &mut a[k * p + k + 1..(k + 1) * p] {
-            *v /= r;
-        }
-        let (top, bottom) = a.split_at_mut((k + 1) * p);
-        let uk = &top[k * p..];
-        for i in k + 1..p {
-            let f = uk[i];
-            let row = &mut bottom[(i - k - 1) * p + i..(i - k) * p];
-            for (v, &u) in row.iter_mut().zip(&uk[i..]) {
-                *v -= f * u;
-            }
-        }
-    }
-    true
-}
-
-/// Solves UᵀU x = b in place given the row-major upper Cholesky factor U.
-fn cholesky_solve(u: &[f64], p: usize, b: &mut [f64]) {
-    for j in 0..p {
-        let y = b[j] / u[j * p + j];
-        b[j] = y;
-        for (v, &ujk) in b[j + 1..].iter_mut().zip(&u[j * p + j + 1..(j + 1) * p]) {
-            *v -= y * ujk;
-        }
-    }
-    for j in (0..p).rev() {
-        let s = b[j] - dot(&u[j * p + j + 1..(j + 1) * p], &b[j + 1..]);
-        b[j] = s / u[j * p + j];
     }
 }
 
@@ -760,33 +716,25 @@ mod tests {
     }
 
     #[test]
-    fn cholesky_solves_spd() {
-        let p = 4;
-        let a = [
-            4.0, 1.0, 0.5, 0.2, 1.0, 3.0, 0.3, 0.1, 0.5, 0.3, 2.0, 0.4, 0.2, 0.1, 0.4, 1.5,
-        ];
-        let mut l = a.to_vec();
-        assert!(cholesky_in_place(&mut l, p));
-        let mut b = vec![1.0, 2.0, 3.0, 4.0];
-        cholesky_solve(&l, p, &mut b);
-        for i in 0..p {
-            let r: f64 = (0..p).map(|k| a[i * p + k] * b[k]).sum();
-            assert!((r - (i + 1) as f64).abs() < 1e-12);
-        }
-        let mut neg = vec![1.0, 2.0, 2.0, 1.0];
-        assert!(!cholesky_in_place(&mut neg, 2));
-        // Against nalgebra on a larger normal matrix.
-        let p = 37;
-        let j = DMatrix::from_fn(60, p, |r, c| ((r * p + c) as f64 * 0.61).sin());
-        let h = j.tr_mul(&j) + DMatrix::identity(p, p) * 1e-3;
-        let b: Vec<f64> = (0..p).map(|i| (i as f64).cos()).collect();
-        let mut u: Vec<f64> = h.transpose().as_slice().to_vec();
-        assert!(cholesky_in_place(&mut u, p));
-        let mut x = b.clone();
-        cholesky_solve(&u, p, &mut x);
-        let reference = h.cholesky().unwrap().solve(&nalgebra::DVector::from_vec(b));
-        for (a, r) in x.iter().zip(reference.iter()) {
+    fn damped_step_solves_the_normal_equations() {
+        let (x, t) = sine(60);
+        let data = Data::new(&x, &t).unwrap();
+        let mlp = initial(5, &data, &LmSettings::default(), 0).unwrap();
+        let mut ws = Workspace::new(data.t.len(), &mlp);
+        ws.linearise(&mlp, &data);
+        ws.normal_matrix();
+        let p = ws.p;
+        let j = DMatrix::from_row_slice(data.t.len(), p, &ws.jac);
+        let mu = 1e-3;
+        assert!(ws.solve(mu));
+        let h = j.tr_mul(&j) + DMatrix::identity(p, p) * mu;
+        let g = nalgebra::DVector::from_column_slice(&ws.grad);
+        let reference = h.lu().solve(&(-&g)).unwrap();
+        for (a, r) in ws.step.iter().zip(reference.iter()) {
             assert!((a - r).abs() <= 1e-8 * r.abs().max(1.0), "{a} vs {r}");
         }
+        // An indefinite H + mu I is a rejected step.
+        ws.hess = -DMatrix::identity(p, p);
+        assert!(!ws.solve(0.5));
     }
 }

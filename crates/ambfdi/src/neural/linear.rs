@@ -1,35 +1,31 @@
 //! Linear least-squares baseline y = a·z + b on z-score normalised inputs, solved by SVD.
 //!
-//! One-sided Jacobi SVD (Hestenes 1958; Demmel & Veselić 1992); singular values at or below
-//! `rcond·σ_max` are discarded, giving the minimum-norm solution for rank-deficient inputs
-//! (as LAPACK `gelss`).
+//! [`crate::linalg::dense::least_squares`] (faer's SVD; nalgebra's fails on rank-deficient
+//! designs, see there): singular values at or below `rcond·σ_max` are discarded, giving the
+//! minimum-norm solution for rank-deficient inputs (as LAPACK `gelss`).
 
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::mlp::dot;
 use super::{NeuralError, Normaliser, check_finite, check_rows, check_targets, exact_f64};
+use crate::linalg::dense::least_squares;
 
 /// Settings of [`LinearModel::fit`].
 ///
 /// | name | default | unit | range |
 /// |------|---------|------|-------|
 /// | `rcond` | 1e-10 | fraction of the largest singular value | [0, 1), finite |
-/// | `max_sweeps` | 100 | Jacobi sweeps of the SVD | ≥ 1 |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct LinearSettings {
     /// Relative cutoff: singular values ≤ `rcond·σ_max` are treated as zero.
     pub rcond: f64,
-    /// Sweep limit of the Jacobi SVD (failure to converge is reported as an error).
-    pub max_sweeps: usize,
 }
 
 impl Default for LinearSettings {
     fn default() -> Self {
-        Self {
-            rcond: 1e-10,
-            max_sweeps: 100,
-        }
+        Self { rcond: 1e-10 }
     }
 }
 
@@ -44,13 +40,6 @@ impl LinearSettings {
                 name: "rcond",
                 value: self.rcond.to_string(),
                 requirement: "finite and in [0, 1)",
-            });
-        }
-        if self.max_sweeps == 0 {
-            return Err(NeuralError::InvalidSetting {
-                name: "max_sweeps",
-                value: "0".into(),
-                requirement: ">= 1",
             });
         }
         Ok(())
@@ -110,56 +99,22 @@ impl LinearModel {
         let input_norm = Normaliser::fit(inputs)?;
         let output_norm = Normaliser::fit_values(targets)?;
         let (n, q) = (inputs.len(), n_in + 1);
-        // Design matrix [z, 1], stored by column.
-        let mut cols: Vec<Vec<f64>> = (0..n_in)
-            .map(|c| {
-                inputs
-                    .iter()
-                    .map(|r| input_norm.apply_unchecked(c, r[c]))
-                    .collect()
-            })
-            .collect();
-        cols.push(vec![1.0; n]);
-        let design = cols.clone();
-        let y: Vec<f64> = targets
-            .iter()
-            .map(|&v| output_norm.apply_unchecked(0, v))
-            .collect();
-        let (sv, v) = jacobi_svd(&mut cols, settings.max_sweeps).ok_or_else(|| {
-            NeuralError::Numerical(format!(
-                "one-sided Jacobi SVD of the {n}x{q} design matrix did not converge in {} sweeps",
-                settings.max_sweeps
-            ))
-        })?;
-        let smax = sv.iter().fold(0.0f64, |m, &s| m.max(s));
-        let cutoff = settings.rcond * smax;
-        // x = Σ_{σ_i > cutoff} v_i (u_iᵀ y) / σ_i with u_i σ_i the rotated column i.
-        let mut coef = vec![0.0; q];
-        let mut rank = 0;
-        for (i, &s) in sv.iter().enumerate() {
-            if s > cutoff && s > 0.0 {
-                rank += 1;
-                let f = dot(&cols[i], &y) / (s * s);
-                for (c, vk) in coef.iter_mut().zip(&v[i]) {
-                    *c += f * vk;
-                }
+        // Design matrix [z, 1].
+        let design = DMatrix::from_fn(n, q, |s, c| {
+            if c < n_in {
+                input_norm.apply_unchecked(c, inputs[s][c])
+            } else {
+                1.0
             }
-        }
-        let mse = (0..n)
-            .map(|s| {
-                let r = design
-                    .iter()
-                    .zip(&coef)
-                    .map(|(col, c)| col[s] * c)
-                    .fold(0.0, |a, b| a + b)
-                    - y[s];
-                r * r
-            })
-            .fold(0.0, |a, b| a + b)
-            / n as f64;
-        let mut sorted = sv.clone();
-        sorted.sort_by(|a, b| b.total_cmp(a));
-        let sv = sorted;
+        });
+        let y = DVector::from_iterator(
+            n,
+            targets.iter().map(|&v| output_norm.apply_unchecked(0, v)),
+        );
+        let ls = least_squares(&design, &y, settings.rcond)
+            .map_err(|e| NeuralError::Numerical(format!("{n}x{q} design matrix: {e}")))?;
+        let (coef, rank, cutoff, sv) = (ls.x, ls.rank, ls.cutoff, ls.singular_values);
+        let mse = (&design * &coef - &y).norm_squared() / n as f64;
         let model = LinearModel {
             input_norm,
             output_norm,
@@ -232,55 +187,6 @@ impl LinearModel {
     }
 }
 
-/// One-sided Jacobi SVD of the matrix whose columns are `cols` (Hestenes 1958).
-///
-/// On return `cols[i]` holds σ_i u_i; returns the (unsorted) singular values σ_i and the right
-/// singular vectors v_i (`v[i]`), or `None` if `max_sweeps` sweeps do not converge.
-fn jacobi_svd(cols: &mut [Vec<f64>], max_sweeps: usize) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
-    let q = cols.len();
-    let mut v: Vec<Vec<f64>> = (0..q)
-        .map(|i| (0..q).map(|k| if i == k { 1.0 } else { 0.0 }).collect())
-        .collect();
-    let rotate = |a: &mut [Vec<f64>], i: usize, j: usize, c: f64, s: f64| {
-        let (lo, hi) = a.split_at_mut(j);
-        for (x, y) in lo[i].iter_mut().zip(hi[0].iter_mut()) {
-            let (xi, yj) = (*x, *y);
-            *x = c * xi - s * yj;
-            *y = s * xi + c * yj;
-        }
-    };
-    let mut converged = false;
-    for _ in 0..max_sweeps {
-        let mut rotated = false;
-        for i in 0..q {
-            for j in i + 1..q {
-                let alpha = dot(&cols[i], &cols[i]);
-                let beta = dot(&cols[j], &cols[j]);
-                let gamma = dot(&cols[i], &cols[j]);
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + zeta.hypot(1.0));
-                let c = 1.0 / t.hypot(1.0);
-                let s = c * t;
-                rotate(cols, i, j, c, s);
-                rotate(&mut v, i, j, c, s);
-            }
-        }
-        if !rotated {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return None;
-    }
-    let sv = cols.iter().map(|c| dot(c, c).sqrt()).collect();
-    Some((sv, v))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -342,19 +248,17 @@ mod tests {
             LinearModel::fit(&[], &[], &s),
             Err(NeuralError::EmptyData { .. })
         ));
-        let bad = LinearSettings {
-            max_sweeps: 0,
-            ..s.clone()
-        };
+        let bad = LinearSettings { rcond: f64::NAN };
         assert!(bad.validate().is_err());
+        // Settings files written with the former Jacobi sweep limit still read.
+        let old: LinearSettings =
+            serde_json::from_str("{\"rcond\": 1e-8, \"max_sweeps\": 100}").unwrap();
+        assert_eq!(old.rcond, 1e-8);
         assert!(matches!(
             LinearModel::fit(&[vec![1.0], vec![f64::NAN]], &[1.0, 2.0], &s),
             Err(NeuralError::NonFinite { row: 1, .. })
         ));
-        let bad = LinearSettings {
-            rcond: 1.5,
-            ..s.clone()
-        };
+        let bad = LinearSettings { rcond: 1.5 };
         assert!(matches!(
             LinearModel::fit(&[vec![1.0]], &[1.0], &bad),
             Err(NeuralError::InvalidSetting { name: "rcond", .. })
