@@ -20,10 +20,11 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par, Spec, diag::Diag};
+use faer::{MatMut, MatRef, Par, Spec, diag::Diag};
 use nalgebra::{Complex, DMatrix, DVector};
 use thiserror::Error;
+
+use super::krylov::{SEED, SplitMix, gemv, orthogonalise, random_orthogonal};
 
 /// Boxed error returned by a user operator (anything convertible, e.g. `SparseError`, `anyhow::Error`).
 pub type OperatorError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -245,70 +246,6 @@ fn ritz_estimate(u: &DMatrix<f64>, un: &Unit, beta: f64) -> f64 {
     beta.abs() * z.row(z.nrows() - 1).norm() / z.norm()
 }
 
-/// `y = V x` for a tall basis view (faer GEMV, sequential).
-fn gemv(v: MatRef<'_, f64>, x: &[f64], y: &mut [f64]) {
-    let xm = MatRef::from_column_major_slice(x, v.ncols(), 1);
-    let ym = MatMut::from_column_major_slice_mut(y, v.nrows(), 1);
-    matmul(ym, Accum::Replace, v, xm, 1.0, Par::Seq);
-}
-
-/// One DGKS-corrected pass of classical Gram–Schmidt: `h += V^T w`, `w -= V V^T w`; returns `||w||`.
-fn cgs_pass(v: MatRef<'_, f64>, w: &mut [f64], h: &mut [f64], tmp: &mut [f64]) -> f64 {
-    let k = v.ncols();
-    let wm = MatRef::from_column_major_slice(&*w, v.nrows(), 1);
-    let tm = MatMut::from_column_major_slice_mut(&mut tmp[..k], k, 1);
-    matmul(tm, Accum::Replace, v.transpose(), wm, 1.0, Par::Seq);
-    let tr = MatRef::from_column_major_slice(&tmp[..k], k, 1);
-    let wm = MatMut::from_column_major_slice_mut(w, v.nrows(), 1);
-    matmul(wm, Accum::Add, v, tr, -1.0, Par::Seq);
-    for (hi, ti) in h.iter_mut().zip(&tmp[..k]) {
-        *hi += ti;
-    }
-    norm(w)
-}
-
-/// Orthogonalises `w` against `v` by CGS2 with a DGKS third pass; `None` if `w` is (numerically) in span(`v`) (Daniel, Gragg, Kaufman, Stewart 1976).
-fn orthogonalise(v: MatRef<'_, f64>, w: &mut [f64], h: &mut [f64], tmp: &mut [f64]) -> Option<f64> {
-    h.fill(0.0);
-    let w0 = norm(w);
-    if w0 == 0.0 {
-        return None;
-    }
-    let mut prev = w0;
-    for pass in 0..3 {
-        let now = cgs_pass(v, w, h, tmp);
-        if pass >= 1 && now >= std::f64::consts::FRAC_1_SQRT_2 * prev {
-            return Some(now);
-        }
-        if now <= f64::EPSILON * w0 {
-            return None;
-        }
-        prev = now;
-    }
-    None
-}
-
-fn norm(x: &[f64]) -> f64 {
-    x.iter().map(|a| a * a).sum::<f64>().sqrt()
-}
-
-/// Deterministic SplitMix64 start/restart vectors in `[-1, 1)` (Steele, Lea, Flood 2014).
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    }
-}
-
-/// Fixed seed so that runs are reproducible.
-const SEED: u64 = 0x5EED_A4B0_F011_2024;
-
 /// Eigenvalues (real, imaginary parts) and real-format eigenvectors (LAPACK `dgeev` layout).
 type RealEigen = (Vec<f64>, Vec<f64>, DMatrix<f64>);
 
@@ -501,31 +438,6 @@ fn orthonormal_ritz_basis(u: &DMatrix<f64>, keep: &[Unit]) -> DMatrix<f64> {
     } else {
         DMatrix::from_columns(&cols)
     }
-}
-
-/// Writes into column `j` of `v` a random unit vector orthogonal to columns `0..j` (ARPACK `dgetv0`).
-fn random_orthogonal(
-    v: &mut DMatrix<f64>,
-    j: usize,
-    rng: &mut SplitMix,
-    w: &mut [f64],
-    hcol: &mut [f64],
-    tmp: &mut [f64],
-) {
-    let n = v.nrows();
-    for _ in 0..5 {
-        w.iter_mut().for_each(|x| *x = rng.next_f64());
-        let basis = MatRef::from_column_major_slice(&v.as_slice()[..n * j], n, j);
-        if let Some(b) = orthogonalise(basis, w, &mut hcol[..j], tmp) {
-            let s = 1.0 / b;
-            let dst = &mut v.as_mut_slice()[j * n..(j + 1) * n];
-            for (d, &x) in dst.iter_mut().zip(w.iter()) {
-                *d = x * s;
-            }
-            return;
-        }
-    }
-    v.column_mut(j).fill(0.0);
 }
 
 #[cfg(test)]

@@ -1,16 +1,22 @@
-//! Dense linear algebra for the rotor models: balancing, continuous Lyapunov
-//! equations and matrix exponentials (f64, `nalgebra` at the API, `faer` kernels inside).
+//! Linear algebra for the rotor models (f64; nalgebra types at every public API, faer kernels
+//! inside: faer is used nowhere else in the library).
 //!
 //! * [`balance`](mod@balance): diagonal power-of-two scaling `A_b = D^{-1} A D` (LAPACK `dgebal`).
+//! * [`eigen`](mod@eigen): dense eigen-decomposition (faer's QR algorithm), balanced or as is.
 //! * [`lyapunov`](mod@lyapunov): `A P + P A^T + Q = 0` by Bartels & Stewart on the real Schur
-//!   form (`schur`: Hessenberg + Francis QR as in LAPACK `dlahqr`; `sylvester`: the blocked
-//!   quasi-triangular solve), or by the sign-function iteration.
+//!   form (`schur`: Hessenberg + Francis QR as in LAPACK `dlahqr`, its SIMD kernels in `simd`;
+//!   `sylvester`: the blocked quasi-triangular solve), or by the sign-function iteration.
 //! * [`expm`](mod@expm): `e^A`, Van Loan's exact noise discretisation, zero-order hold.
+//! * [`arnoldi`](mod@arnoldi): shift-invert Arnoldi with Krylov-Schur restarts (`krylov`: its
+//!   Gram-Schmidt), for the lowest modes of large models.
+//! * [`sparse`](mod@sparse): sparse matrices and faer's sparse LU (the shift-invert solves).
+//! * [`dense`](mod@dense): complex LU solves and inverses, minimum-norm least squares and block
+//!   products on faer, for the modules above `linalg`.
 //!
 //! Results are deterministic: bit-identical for any rayon thread count. Routines that run in
 //! parallel take a [`Parallelism`] (default: the rayon pool the call runs in, which the host
-//! program chooses); nothing here sets a global. faer is used only inside this module; every
-//! public function takes and returns nalgebra types.
+//! program chooses); nothing here sets a global (faer's `set_global_parallelism` is never called,
+//! nor any faer API that reads it). The only `unsafe` code is in `simd`, with its safety argument.
 #![deny(unsafe_code)]
 
 pub mod arnoldi;
@@ -20,6 +26,7 @@ pub mod eigen;
 pub mod error;
 pub mod expm;
 mod faer_bridge;
+mod krylov;
 pub mod lyapunov;
 mod parallelism;
 mod schur;

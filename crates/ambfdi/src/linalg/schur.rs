@@ -199,16 +199,191 @@ fn apply_vertical(a: &mut [f64], n: usize, refl: &[Reflector], full: bool, par: 
     }
 }
 
+/// The active block's lower end: the largest `k` in `l+1..=i` whose sub-diagonal `h[k, k-1]`
+/// is negligible (`l` if none), by the test of Ahues & Tisseur (1997) as in `dlahqr`.
+fn deflation_point(h: &[f64], n: usize, l: usize, i: usize) -> usize {
+    let ulp = f64::EPSILON;
+    let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
+    let at = |i: usize, j: usize| i + j * n;
+    let mut k = i;
+    while k > l {
+        let hk = h[at(k, k - 1)].abs();
+        if hk <= smlnum {
+            break;
+        }
+        let mut tst = h[at(k - 1, k - 1)].abs() + h[at(k, k)].abs();
+        if tst == 0.0 {
+            if k >= 2 {
+                tst += h[at(k - 1, k - 2)].abs();
+            }
+            if k + 1 < n {
+                tst += h[at(k + 1, k)].abs();
+            }
+        }
+        if hk <= ulp * tst {
+            let hu = h[at(k - 1, k)].abs();
+            let (ab, ba) = (hk.max(hu), hk.min(hu));
+            let hkk = h[at(k, k)].abs();
+            let dd = (h[at(k - 1, k - 1)] - h[at(k, k)]).abs();
+            let (aa, bb) = (hkk.max(dd), hkk.min(dd));
+            let s = aa + ab;
+            if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+                break;
+            }
+        }
+        k -= 1;
+    }
+    k
+}
+
+/// The two shifts `(rt1r, rt1i, rt2r, rt2i)` of a sweep on rows `l..=i`: the eigenvalues of the
+/// trailing 2x2 block, or `dlahqr`'s exceptional shifts every `KEXSH` sweeps without deflation.
+fn shifts(h: &[f64], n: usize, l: usize, i: usize, kdefl: usize) -> (f64, f64, f64, f64) {
+    let at = |i: usize, j: usize| i + j * n;
+    let (h11, h12, h21, h22) = if kdefl.is_multiple_of(2 * KEXSH) {
+        let s = h[at(i, i - 1)].abs() + h[at(i - 1, i - 2)].abs();
+        let h11 = DAT1 * s + h[at(i, i)];
+        (h11, DAT2 * s, s, h11)
+    } else if kdefl.is_multiple_of(KEXSH) {
+        let s = h[at(l + 1, l)].abs() + h[at(l + 2, l + 1)].abs();
+        let h11 = DAT1 * s + h[at(l, l)];
+        (h11, DAT2 * s, s, h11)
+    } else {
+        (
+            h[at(i - 1, i - 1)],
+            h[at(i - 1, i)],
+            h[at(i, i - 1)],
+            h[at(i, i)],
+        )
+    };
+    let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
+    if s == 0.0 {
+        return (0.0, 0.0, 0.0, 0.0);
+    }
+    let (h11, h12, h21, h22) = (h11 / s, h12 / s, h21 / s, h22 / s);
+    let tr = (h11 + h22) / 2.0;
+    let det = (h11 - tr) * (h22 - tr) - h12 * h21;
+    let rtdisc = det.abs().sqrt();
+    if det >= 0.0 {
+        (tr * s, rtdisc * s, tr * s, -rtdisc * s)
+    } else {
+        let (a1, a2) = (tr + rtdisc, tr - rtdisc);
+        let r = if (a1 - h22).abs() <= (a2 - h22).abs() {
+            a1 * s
+        } else {
+            a2 * s
+        };
+        (r, 0.0, r, 0.0)
+    }
+}
+
+/// Where the sweep starts: the largest `m` in `l..=i-2` after two consecutive small
+/// sub-diagonal elements, and the first column `v` of `(H - s1 I)(H - s2 I)` there (`dlahqr`).
+fn sweep_start(
+    h: &[f64],
+    n: usize,
+    l: usize,
+    i: usize,
+    (rt1r, rt1i, rt2r, rt2i): (f64, f64, f64, f64),
+) -> (usize, [f64; 3]) {
+    let at = |i: usize, j: usize| i + j * n;
+    let mut m = i - 2;
+    let mut v = [0.0; 3];
+    loop {
+        let hmm = h[at(m, m)];
+        let h21s = h[at(m + 1, m)];
+        let s = (hmm - rt2r).abs() + rt2i.abs() + h21s.abs();
+        let h21s = h21s / s;
+        v[0] = h21s * h[at(m, m + 1)] + (hmm - rt1r) * ((hmm - rt2r) / s) - rt1i * (rt2i / s);
+        v[1] = h21s * (hmm + h[at(m + 1, m + 1)] - rt1r - rt2r);
+        v[2] = h21s * h[at(m + 2, m + 1)];
+        let s = v[0].abs() + v[1].abs() + v[2].abs();
+        for x in v.iter_mut() {
+            *x /= s;
+        }
+        if m == l {
+            return (m, v);
+        }
+        let h00 = h[at(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+        let h01 = v[0].abs() * (h[at(m - 1, m - 1)].abs() + hmm.abs() + h[at(m + 1, m + 1)].abs());
+        if h00 <= f64::EPSILON * h01 {
+            return (m, v);
+        }
+        m -= 1;
+    }
+}
+
+/// One double-shift sweep chasing the bulge on rows/columns `m..=i` of the active block `l..=i`
+/// (Francis 1961, `dlahqr`); the off-window updates and `Z` are deferred to whole columns.
+fn sweep(
+    h: &mut [f64],
+    z: &mut [f64],
+    n: usize,
+    (l, m, i): (usize, usize, usize),
+    mut v: [f64; 3],
+    refl: &mut Vec<Reflector>,
+    par: Parallelism,
+) {
+    let at = |i: usize, j: usize| i + j * n;
+    refl.clear();
+    // lazy row operations: columns < cur_end have all reflectors of this sweep applied,
+    // columns >= cur_end none; a block is brought up to date just before the bulge
+    // (and the column operations) reach it
+    let mut cur_end = m;
+    for k in m..i {
+        let nr = 3.min(i - k + 1);
+        if cur_end < (k + 3).min(i + 1) {
+            let new_end = (cur_end + LAZY_BLOCK).max(k + 3).min(i + 1);
+            apply_to_vectors(&mut h[cur_end * n..new_end * n], n, refl, par);
+            cur_end = new_end;
+        }
+        if k > m {
+            for (t, x) in v.iter_mut().enumerate().take(nr) {
+                *x = h[at(k + t, k - 1)];
+            }
+        }
+        let (beta, t1) = dlarfg(v[0], &mut v[1..nr]);
+        v[0] = beta;
+        if k > m {
+            h[at(k, k - 1)] = beta;
+            h[at(k + 1, k - 1)] = 0.0;
+            if k + 1 < i {
+                h[at(k + 2, k - 1)] = 0.0;
+            }
+        } else if m > l {
+            h[at(k, k - 1)] *= 1.0 - t1;
+        }
+        let r = Reflector {
+            k,
+            nr,
+            v2: v[1],
+            v3: if nr == 3 { v[2] } else { 0.0 },
+            t1,
+        };
+        // rows k..k+nr, current columns k..cur_end (the rest later, in blocks)
+        for j in k..cur_end {
+            r.apply(&mut h[j * n..(j + 1) * n]);
+        }
+        // columns k..k+nr: rows k+1..=min(k+3, i) now (read by the next row
+        // operations); rows 0..=k are deferred (see `apply_vertical`)
+        let rmax = if nr == 3 { (k + 3).min(i) } else { i };
+        apply_to_columns(h, n, &r, k + 1, rmax + 1);
+        refl.push(r);
+    }
+    // deferred: columns not yet current (incl. right of the window), the rows 0..=k
+    // above each bulge, and Z
+    apply_to_vectors(&mut h[cur_end * n..], n, refl, par);
+    apply_vertical(h, n, refl, false, par);
+    apply_vertical(z, n, refl, true, par);
+}
+
 /// Francis double-shift QR on the Hessenberg `h` (`n x n`, column-major), accumulating into
 /// `z` (column-major), LAPACK `dlahqr` with `wantt = wantz = true`. Returns `false` on stagnation.
 fn francis_qr(h: &mut [f64], z: &mut [f64], n: usize, par: Parallelism) -> bool {
     if n <= 1 {
         return true;
     }
-    let ulp = f64::EPSILON;
-    let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
     let itmax = 30 * n.max(10);
-    let at = |i: usize, j: usize| i + j * n;
     let mut kdefl = 0usize;
     let mut i = n - 1;
     let mut refl: Vec<Reflector> = Vec::with_capacity(n);
@@ -216,158 +391,17 @@ fn francis_qr(h: &mut [f64], z: &mut [f64], n: usize, par: Parallelism) -> bool 
         let mut l = 0usize;
         let mut converged = false;
         for _ in 0..=itmax {
-            // a single small sub-diagonal element (Ahues & Tisseur)
-            let mut k = i;
-            while k > l {
-                let hk = h[at(k, k - 1)].abs();
-                if hk <= smlnum {
-                    break;
-                }
-                let mut tst = h[at(k - 1, k - 1)].abs() + h[at(k, k)].abs();
-                if tst == 0.0 {
-                    if k >= 2 {
-                        tst += h[at(k - 1, k - 2)].abs();
-                    }
-                    if k + 1 < n {
-                        tst += h[at(k + 1, k)].abs();
-                    }
-                }
-                if hk <= ulp * tst {
-                    let hu = h[at(k - 1, k)].abs();
-                    let (ab, ba) = (hk.max(hu), hk.min(hu));
-                    let hkk = h[at(k, k)].abs();
-                    let dd = (h[at(k - 1, k - 1)] - h[at(k, k)]).abs();
-                    let (aa, bb) = (hkk.max(dd), hkk.min(dd));
-                    let s = aa + ab;
-                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
-                        break;
-                    }
-                }
-                k -= 1;
-            }
-            l = k;
+            l = deflation_point(h, n, l, i);
             if l > 0 {
-                h[at(l, l - 1)] = 0.0;
+                h[l + (l - 1) * n] = 0.0;
             }
             if l + 1 >= i {
                 converged = true;
                 break;
             }
             kdefl += 1;
-            let (h11, h12, h21, h22) = if kdefl.is_multiple_of(2 * KEXSH) {
-                let s = h[at(i, i - 1)].abs() + h[at(i - 1, i - 2)].abs();
-                let h11 = DAT1 * s + h[at(i, i)];
-                (h11, DAT2 * s, s, h11)
-            } else if kdefl.is_multiple_of(KEXSH) {
-                let s = h[at(l + 1, l)].abs() + h[at(l + 2, l + 1)].abs();
-                let h11 = DAT1 * s + h[at(l, l)];
-                (h11, DAT2 * s, s, h11)
-            } else {
-                (
-                    h[at(i - 1, i - 1)],
-                    h[at(i - 1, i)],
-                    h[at(i, i - 1)],
-                    h[at(i, i)],
-                )
-            };
-            let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
-            let (rt1r, rt1i, rt2r, rt2i) = if s == 0.0 {
-                (0.0, 0.0, 0.0, 0.0)
-            } else {
-                let (h11, h12, h21, h22) = (h11 / s, h12 / s, h21 / s, h22 / s);
-                let tr = (h11 + h22) / 2.0;
-                let det = (h11 - tr) * (h22 - tr) - h12 * h21;
-                let rtdisc = det.abs().sqrt();
-                if det >= 0.0 {
-                    (tr * s, rtdisc * s, tr * s, -rtdisc * s)
-                } else {
-                    let (a1, a2) = (tr + rtdisc, tr - rtdisc);
-                    let r = if (a1 - h22).abs() <= (a2 - h22).abs() {
-                        a1 * s
-                    } else {
-                        a2 * s
-                    };
-                    (r, 0.0, r, 0.0)
-                }
-            };
-            // two consecutive small sub-diagonal elements
-            let mut m = i - 2;
-            let mut v = [0.0; 3];
-            loop {
-                let hmm = h[at(m, m)];
-                let h21s = h[at(m + 1, m)];
-                let s = (hmm - rt2r).abs() + rt2i.abs() + h21s.abs();
-                let h21s = h21s / s;
-                v[0] =
-                    h21s * h[at(m, m + 1)] + (hmm - rt1r) * ((hmm - rt2r) / s) - rt1i * (rt2i / s);
-                v[1] = h21s * (hmm + h[at(m + 1, m + 1)] - rt1r - rt2r);
-                v[2] = h21s * h[at(m + 2, m + 1)];
-                let s = v[0].abs() + v[1].abs() + v[2].abs();
-                for x in v.iter_mut() {
-                    *x /= s;
-                }
-                if m == l {
-                    break;
-                }
-                let h00 = h[at(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
-                let h01 = v[0].abs()
-                    * (h[at(m - 1, m - 1)].abs() + hmm.abs() + h[at(m + 1, m + 1)].abs());
-                if h00 <= ulp * h01 {
-                    break;
-                }
-                m -= 1;
-            }
-            // double-shift sweep on rows/columns m..=i; off-window parts deferred
-            refl.clear();
-            // lazy row operations: columns < cur_end have all reflectors of this sweep applied,
-            // columns >= cur_end none; a block is brought up to date just before the bulge
-            // (and the column operations) reach it
-            let mut cur_end = m;
-            for k in m..i {
-                let nr = 3.min(i - k + 1);
-                if cur_end < (k + 3).min(i + 1) {
-                    let new_end = (cur_end + LAZY_BLOCK).max(k + 3).min(i + 1);
-                    apply_to_vectors(&mut h[cur_end * n..new_end * n], n, &refl, par);
-                    cur_end = new_end;
-                }
-                if k > m {
-                    for (t, x) in v.iter_mut().enumerate().take(nr) {
-                        *x = h[at(k + t, k - 1)];
-                    }
-                }
-                let (beta, t1) = dlarfg(v[0], &mut v[1..nr]);
-                v[0] = beta;
-                if k > m {
-                    h[at(k, k - 1)] = beta;
-                    h[at(k + 1, k - 1)] = 0.0;
-                    if k + 1 < i {
-                        h[at(k + 2, k - 1)] = 0.0;
-                    }
-                } else if m > l {
-                    h[at(k, k - 1)] *= 1.0 - t1;
-                }
-                let r = Reflector {
-                    k,
-                    nr,
-                    v2: v[1],
-                    v3: if nr == 3 { v[2] } else { 0.0 },
-                    t1,
-                };
-                // rows k..k+nr, current columns k..cur_end (the rest later, in blocks)
-                for j in k..cur_end {
-                    r.apply(&mut h[j * n..(j + 1) * n]);
-                }
-                // columns k..k+nr: rows k+1..=min(k+3, i) now (read by the next row
-                // operations); rows 0..=k are deferred (see `apply_vertical`)
-                let rmax = if nr == 3 { (k + 3).min(i) } else { i };
-                apply_to_columns(h, n, &r, k + 1, rmax + 1);
-                refl.push(r);
-            }
-            // deferred: columns not yet current (incl. right of the window), the rows 0..=k
-            // above each bulge, and Z
-            apply_to_vectors(&mut h[cur_end * n..], n, &refl, par);
-            apply_vertical(h, n, &refl, false, par);
-            apply_vertical(z, n, &refl, true, par);
+            let (m, v) = sweep_start(h, n, l, i, shifts(h, n, l, i, kdefl));
+            sweep(h, z, n, (l, m, i), v, &mut refl, par);
         }
         if !converged {
             return false;
