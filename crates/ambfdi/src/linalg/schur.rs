@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::Parallelism;
-use super::simd::{self, Reflector, cols2, cols3};
+use super::simd::{self, ChunkColumns, Reflector, cols2, cols3};
 
 /// `dlahqr` exceptional-shift constants.
 const KEXSH: usize = 10;
@@ -179,6 +179,16 @@ fn apply_vertical(a: &mut [f64], n: usize, refl: &[Reflector], full: bool, par: 
     };
     let rows = if full { n } else { kmax + 1 };
     let chunks = rows.div_ceil(ROW_CHUNK);
+    let bounds = |chunk: usize| (chunk * ROW_CHUNK, ((chunk + 1) * ROW_CHUNK).min(rows));
+    let work = rows * refl.len() * 6;
+    if work < PAR_MIN_WORK || chunks < 2 || par.threads() == 1 {
+        let mut block = ChunkColumns::Block(a, n);
+        for chunk in 0..chunks {
+            let (r0, r1) = bounds(chunk);
+            simd::vertical_chunk(&mut block, c0, refl, r0, r1, full);
+        }
+        return;
+    }
     // chunk c owns rows c*ROW_CHUNK.. of the columns c0..c1 the reflectors touch
     let mut pieces: Vec<Vec<&mut [f64]>> =
         (0..chunks).map(|_| Vec::with_capacity(c1 - c0)).collect();
@@ -187,16 +197,10 @@ fn apply_vertical(a: &mut [f64], n: usize, refl: &[Reflector], full: bool, par: 
             piece.push(rows_of_chunk);
         }
     }
-    let task = |(chunk, cols): (usize, &mut Vec<&mut [f64]>)| {
-        let (r0, r1) = (chunk * ROW_CHUNK, ((chunk + 1) * ROW_CHUNK).min(rows));
-        simd::vertical_chunk(cols, c0, refl, r0, r1, full);
-    };
-    let work = rows * refl.len() * 6;
-    if work < PAR_MIN_WORK || chunks < 2 || par.threads() == 1 {
-        pieces.iter_mut().enumerate().for_each(task);
-    } else {
-        pieces.par_iter_mut().enumerate().for_each(task);
-    }
+    pieces.par_iter_mut().enumerate().for_each(|(chunk, cols)| {
+        let (r0, r1) = bounds(chunk);
+        simd::vertical_chunk(&mut ChunkColumns::Pieces(cols), c0, refl, r0, r1, full);
+    });
 }
 
 /// The active block's lower end: the largest `k` in `l+1..=i` whose sub-diagonal `h[k, k-1]`

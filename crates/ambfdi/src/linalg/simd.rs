@@ -9,9 +9,9 @@
 //! a function is undefined behaviour only on a CPU without that feature, and each call is guarded
 //! by `is_x86_feature_detected!` for exactly that feature immediately before it (on other
 //! architectures the calls are not compiled). No raw pointer is dereferenced anywhere: the
-//! kernels index ordinary slices, so every access is bounds-checked by Rust; the parallel caller
-//! hands each task its own disjoint row ranges as separate `&mut` slices, so no two tasks can
-//! alias. The kernels perform elementwise multiplications and additions only (no reductions, and
+//! kernels index ordinary slices (split with `split_at_mut`), so every access is bounds-checked
+//! by Rust; the parallel caller hands each task its own disjoint row ranges as separate `&mut`
+//! slices ([`ChunkColumns::Pieces`]), so no two tasks can alias. The kernels perform elementwise multiplications and additions only (no reductions, and
 //! Rust does not contract them into FMAs), so every path gives the same bits.
 
 /// One reflector `I - t1 [1 v2 v3]^T [1 v2 v3]` acting on rows (or columns) `k..k+nr`, `nr` 2 or 3.
@@ -68,11 +68,60 @@ pub(super) fn cols2(c0: &mut [f64], c1: &mut [f64], r: &Reflector) {
     }
 }
 
-/// Applies `refl` in order from the right to one row chunk: `cols[c]` holds rows `r0..r1` of
-/// column `c0 + c`; reflector `r` updates rows `r0..r1` (`full`) or `r0..min(r1, r.k + 1)` of
-/// columns `r.k..r.k + r.nr`. Dispatched to AVX-512F or AVX2 code where the CPU has it.
+/// Rows `r0..r1` of the columns a chunk of reflector updates touches, in one of two layouts.
+pub(super) enum ChunkColumns<'a, 'b> {
+    /// `cols[c]` holds rows `r0..r1` of column `c0 + c` (one task of a parallel update).
+    Pieces(&'a mut [&'b mut [f64]]),
+    /// The whole column-major storage (columns of length `n`; one thread).
+    Block(&'a mut [f64], usize),
+}
+
+impl ChunkColumns<'_, '_> {
+    /// Rows `r0..r0 + len` of columns `c` and `c + 1` (`c >= c0`), disjoint slices.
+    #[inline(always)]
+    fn two(&mut self, c0: usize, r0: usize, c: usize, len: usize) -> (&mut [f64], &mut [f64]) {
+        match self {
+            ChunkColumns::Pieces(p) => {
+                let (a, rest) = p[c - c0..].split_at_mut(1);
+                (&mut a[0][..len], &mut rest[0][..len])
+            }
+            ChunkColumns::Block(d, n) => {
+                let (a, rest) = d[c * *n..].split_at_mut(*n);
+                (&mut a[r0..r0 + len], &mut rest[r0..r0 + len])
+            }
+        }
+    }
+
+    /// Rows `r0..r0 + len` of columns `c`, `c + 1` and `c + 2` (`c >= c0`), disjoint slices.
+    #[inline(always)]
+    fn three(
+        &mut self,
+        c0: usize,
+        r0: usize,
+        c: usize,
+        len: usize,
+    ) -> (&mut [f64], &mut [f64], &mut [f64]) {
+        match self {
+            ChunkColumns::Pieces(p) => {
+                let (a, rest) = p[c - c0..].split_at_mut(1);
+                let (b, rest) = rest.split_at_mut(1);
+                (&mut a[0][..len], &mut b[0][..len], &mut rest[0][..len])
+            }
+            ChunkColumns::Block(d, n) => {
+                let (a, rest) = d[c * *n..].split_at_mut(*n);
+                let (b, rest) = rest.split_at_mut(*n);
+                let rows = r0..r0 + len;
+                (&mut a[rows.clone()], &mut b[rows.clone()], &mut rest[rows])
+            }
+        }
+    }
+}
+
+/// Applies `refl` in order from the right to rows `r0..r1` (`full`) or `r0..min(r1, r.k + 1)`
+/// of columns `r.k..r.k + r.nr` (all `>= c0`). Dispatched to AVX-512F or AVX2 code where the
+/// CPU has it.
 pub(super) fn vertical_chunk(
-    cols: &mut [&mut [f64]],
+    cols: &mut ChunkColumns<'_, '_>,
     c0: usize,
     refl: &[Reflector],
     r0: usize,
@@ -96,7 +145,7 @@ pub(super) fn vertical_chunk(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn vertical_chunk_avx512(
-    cols: &mut [&mut [f64]],
+    cols: &mut ChunkColumns<'_, '_>,
     c0: usize,
     refl: &[Reflector],
     r0: usize,
@@ -109,7 +158,7 @@ fn vertical_chunk_avx512(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn vertical_chunk_avx2(
-    cols: &mut [&mut [f64]],
+    cols: &mut ChunkColumns<'_, '_>,
     c0: usize,
     refl: &[Reflector],
     r0: usize,
@@ -121,7 +170,7 @@ fn vertical_chunk_avx2(
 
 #[inline(always)]
 fn vertical_chunk_impl(
-    cols: &mut [&mut [f64]],
+    cols: &mut ChunkColumns<'_, '_>,
     c0: usize,
     refl: &[Reflector],
     r0: usize,
@@ -134,12 +183,12 @@ fn vertical_chunk_impl(
             continue;
         }
         let len = hi - r0;
-        let (a, rest) = cols[r.k - c0..].split_at_mut(1);
         if r.nr == 3 {
-            let (b, rest) = rest.split_at_mut(1);
-            cols3(&mut a[0][..len], &mut b[0][..len], &mut rest[0][..len], r);
+            let (a, b, c) = cols.three(c0, r0, r.k, len);
+            cols3(a, b, c, r);
         } else {
-            cols2(&mut a[0][..len], &mut rest[0][..len], r);
+            let (a, b) = cols.two(c0, r0, r.k, len);
+            cols2(a, b, r);
         }
     }
 }
