@@ -5,10 +5,10 @@
 //! Replaces a hand-written banded `dgbtrf` port: on the shift-invert solves of
 //! `analysis::lowest_modes` faer's LU is as accurate (test `lowest_modes`, worst relative
 //! frequency error against the dense solve: 9.0e-11 on the reference rig and 3.68e-9 on the 8x
-//! refined mesh, against 2.5e-10 and 3.68e-9 with the banded LU), no slower end to end (bench
-//! "200 elements ... 12 lowest modes": 36-80 ms against 46-76 ms, noisy shared machine) and
-//! needs no bandwidth-reducing DOF order; only its factorisation is slower (40-900 us against
-//! 4-60 us), once per call.
+//! refined mesh, against 2.5e-10 and 3.68e-9 with the banded LU), faster end to end (the 1632
+//! states of bench "200 elements ... 12 lowest modes", build included, one-thread CPU time:
+//! 36-43 ms against 50-54 ms, as it needs no dense bandwidth-reducing permutation); only its
+//! factorisation is slower (40-900 us against 4-60 us), once per call.
 //! Everything runs on one thread, so results do not depend on the thread count.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
