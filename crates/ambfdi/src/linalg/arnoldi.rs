@@ -7,15 +7,26 @@
 //! projected matrix is diagonalised with faer's dense real eigen-solver. True residuals
 //! `||A x - lambda x|| / |lambda|` have a rounding floor near `eps ||A|| / |lambda|`, which for
 //! stiff models (large `||A||`) lies far above `tol` even when `lambda` is accurate to `tol`.
+//!
+//! Why not `faer::matrix_free::eigen::partial_eigen` (faer 0.24, tried behind this API with the
+//! same Krylov dimension, start vector and `Par::Seq`): it is as accurate (test
+//! `lowest_modes::arnoldi_matches_dense_on_a_refined_mesh`: worst relative frequency error 3.69e-9
+//! against our 3.68e-9; operator residuals 1.9e-10 against 3.3e-10) but 5-10x slower: 16-33 ms
+//! against 3-7 ms there, and 108-162 ms against 11-23 ms on the 1632 states of the bench
+//! "200 elements ... 12 lowest modes" (its re-orthogonalisation recomputes `||w||` for every basis
+//! vector, O(n m^3) per restart cycle). It also takes only an absolute Ritz tolerance (a relative
+//! one needs `|mu|` of the wanted values in advance) and no Krylov dimension below 64, so
+//! `many_thick_restarts_with_small_krylov_space` (`krylov_dim` 10) cannot be expressed with it.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{ComputeEigenvectors, EvdParams, evd_real, evd_scratch};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par, Spec, diag::Diag};
+use faer::{MatMut, MatRef, Par, Spec, diag::Diag};
 use nalgebra::{Complex, DMatrix, DVector};
 use thiserror::Error;
 
-/// Boxed error returned by a user operator (anything convertible, e.g. `BandedError`, `anyhow::Error`).
+use super::krylov::{SEED, SplitMix, gemv, orthogonalise, random_orthogonal};
+
+/// Boxed error returned by a user operator (anything convertible, e.g. `SparseError`, `anyhow::Error`).
 pub type OperatorError = Box<dyn std::error::Error + Send + Sync + 'static>;
 
 /// Errors from the shift-invert Arnoldi driver.
@@ -235,70 +246,6 @@ fn ritz_estimate(u: &DMatrix<f64>, un: &Unit, beta: f64) -> f64 {
     beta.abs() * z.row(z.nrows() - 1).norm() / z.norm()
 }
 
-/// `y = V x` for a tall basis view (faer GEMV, sequential).
-fn gemv(v: MatRef<'_, f64>, x: &[f64], y: &mut [f64]) {
-    let xm = MatRef::from_column_major_slice(x, v.ncols(), 1);
-    let ym = MatMut::from_column_major_slice_mut(y, v.nrows(), 1);
-    matmul(ym, Accum::Replace, v, xm, 1.0, Par::Seq);
-}
-
-/// One DGKS-corrected pass of classical Gram–Schmidt: `h += V^T w`, `w -= V V^T w`; returns `||w||`.
-fn cgs_pass(v: MatRef<'_, f64>, w: &mut [f64], h: &mut [f64], tmp: &mut [f64]) -> f64 {
-    let k = v.ncols();
-    let wm = MatRef::from_column_major_slice(&*w, v.nrows(), 1);
-    let tm = MatMut::from_column_major_slice_mut(&mut tmp[..k], k, 1);
-    matmul(tm, Accum::Replace, v.transpose(), wm, 1.0, Par::Seq);
-    let tr = MatRef::from_column_major_slice(&tmp[..k], k, 1);
-    let wm = MatMut::from_column_major_slice_mut(w, v.nrows(), 1);
-    matmul(wm, Accum::Add, v, tr, -1.0, Par::Seq);
-    for (hi, ti) in h.iter_mut().zip(&tmp[..k]) {
-        *hi += ti;
-    }
-    norm(w)
-}
-
-/// Orthogonalises `w` against `v` by CGS2 with a DGKS third pass; `None` if `w` is (numerically) in span(`v`) (Daniel, Gragg, Kaufman, Stewart 1976).
-fn orthogonalise(v: MatRef<'_, f64>, w: &mut [f64], h: &mut [f64], tmp: &mut [f64]) -> Option<f64> {
-    h.fill(0.0);
-    let w0 = norm(w);
-    if w0 == 0.0 {
-        return None;
-    }
-    let mut prev = w0;
-    for pass in 0..3 {
-        let now = cgs_pass(v, w, h, tmp);
-        if pass >= 1 && now >= std::f64::consts::FRAC_1_SQRT_2 * prev {
-            return Some(now);
-        }
-        if now <= f64::EPSILON * w0 {
-            return None;
-        }
-        prev = now;
-    }
-    None
-}
-
-fn norm(x: &[f64]) -> f64 {
-    x.iter().map(|a| a * a).sum::<f64>().sqrt()
-}
-
-/// Deterministic SplitMix64 start/restart vectors in `[-1, 1)` (Steele, Lea, Flood 2014).
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    }
-}
-
-/// Fixed seed so that runs are reproducible.
-const SEED: u64 = 0x5EED_A4B0_F011_2024;
-
 /// Eigenvalues (real, imaginary parts) and real-format eigenvectors (LAPACK `dgeev` layout).
 type RealEigen = (Vec<f64>, Vec<f64>, DMatrix<f64>);
 
@@ -493,34 +440,9 @@ fn orthonormal_ritz_basis(u: &DMatrix<f64>, keep: &[Unit]) -> DMatrix<f64> {
     }
 }
 
-/// Writes into column `j` of `v` a random unit vector orthogonal to columns `0..j` (ARPACK `dgetv0`).
-fn random_orthogonal(
-    v: &mut DMatrix<f64>,
-    j: usize,
-    rng: &mut SplitMix,
-    w: &mut [f64],
-    hcol: &mut [f64],
-    tmp: &mut [f64],
-) {
-    let n = v.nrows();
-    for _ in 0..5 {
-        w.iter_mut().for_each(|x| *x = rng.next_f64());
-        let basis = MatRef::from_column_major_slice(&v.as_slice()[..n * j], n, j);
-        if let Some(b) = orthogonalise(basis, w, &mut hcol[..j], tmp) {
-            let s = 1.0 / b;
-            let dst = &mut v.as_mut_slice()[j * n..(j + 1) * n];
-            for (d, &x) in dst.iter_mut().zip(w.iter()) {
-                *d = x * s;
-            }
-            return;
-        }
-    }
-    v.column_mut(j).fill(0.0);
-}
-
 #[cfg(test)]
 mod tests {
-    use super::super::banded::BandedMatrix;
+    use super::super::sparse::SparseMatrix;
     use super::*;
     use rand::rngs::ChaCha8Rng;
     use rand::{RngExt, SeedableRng};
@@ -573,8 +495,7 @@ mod tests {
     }
 
     fn dense_eigenvalues(a: &DMatrix<f64>) -> Vec<C> {
-        let fm = faer::Mat::<f64>::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)]);
-        fm.eigenvalues().expect("dense evd")
+        super::super::eigenpairs(a).expect("dense evd").0
     }
 
     #[test]
@@ -600,38 +521,53 @@ mod tests {
         }
     }
 
-    fn tridiagonal(n: usize, seed: u64) -> BandedMatrix<f64> {
+    /// Random tridiagonal entries `(row, col, value)`.
+    fn tridiagonal(n: usize, seed: u64) -> Vec<(usize, usize, f64)> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut t = BandedMatrix::zeros(n, 1, 1).expect("shape");
+        let mut t = Vec::new();
         for i in 0..n {
             let d = -1.0 - (i as f64) * 0.05 + rng.random_range(-0.5..0.5);
-            t.set(i, i, d).expect("diag");
+            t.push((i, i, d));
             if i + 1 < n {
-                t.set(i, i + 1, rng.random_range(-1.0..1.0)).expect("sup");
-                t.set(i + 1, i, rng.random_range(-1.0..1.0)).expect("sub");
+                t.push((i, i + 1, rng.random_range(-1.0..1.0)));
+                t.push((i + 1, i, rng.random_range(-1.0..1.0)));
             }
         }
         t
     }
 
-    fn banded_run(t: &BandedMatrix<f64>, sigma: f64, settings: &ArnoldiSettings) -> ArnoldiResult {
-        let mut shifted = t.clone();
-        (0..t.n()).for_each(|i| shifted.add(i, i, -sigma).expect("diag"));
-        let lu = shifted.into_factor().expect("nonsingular");
+    fn sparse(n: usize, t: &[(usize, usize, f64)]) -> SparseMatrix {
+        SparseMatrix::from_triplets(n, t).expect("in range")
+    }
+
+    fn sparse_run(
+        n: usize,
+        t: &[(usize, usize, f64)],
+        sigma: f64,
+        settings: &ArnoldiSettings,
+    ) -> ArnoldiResult {
+        let mut shifted = t.to_vec();
+        shifted.extend((0..n).map(|i| (i, i, -sigma)));
+        let lu = sparse(n, &shifted).factor().expect("nonsingular");
         let apply_inv = |x: &[f64], y: &mut [f64]| {
             y.copy_from_slice(x);
             lu.solve_in_place(y)
         };
-        let apply_a = |x: &[f64], y: &mut [f64]| t.mul_vec(x, y);
-        eigs_shift_invert_with_residuals(t.n(), sigma, apply_inv, apply_a, settings).expect("eigs")
+        let a = sparse(n, t);
+        let apply_a = |x: &[f64], y: &mut [f64]| a.mul_vec(x, y);
+        eigs_shift_invert_with_residuals(n, sigma, apply_inv, apply_a, settings).expect("eigs")
     }
 
     #[test]
     fn tridiagonal_matches_dense_faer_and_is_deterministic() {
         let (t, sigma) = (tridiagonal(300, 11), -3.0);
-        let res = banded_run(&t, sigma, &ArnoldiSettings::new(10));
+        let res = sparse_run(300, &t, sigma, &ArnoldiSettings::new(10));
         let (vals, vecs) = (&res.eigenvalues, &res.eigenvectors);
-        let want = nearest(&dense_eigenvalues(&t.to_dense()), sigma, vals.len());
+        let want = nearest(
+            &dense_eigenvalues(&sparse(300, &t).to_dense()),
+            sigma,
+            vals.len(),
+        );
         assert!(res.all_converged() && worst_error(vals, &want) < 1e-10);
         assert!(vals.iter().any(|l| l.im != 0.0), "want complex pairs");
         assert!(res.residuals.iter().all(|&r| r < 1e-9));
@@ -641,7 +577,7 @@ mod tests {
             assert_eq!(vecs.column(c + 1), vecs.column(c).map(|z| z.conj()));
         }
         // Two runs are bit-identical.
-        let again = banded_run(&t, sigma, &ArnoldiSettings::new(10));
+        let again = sparse_run(300, &t, sigma, &ArnoldiSettings::new(10));
         assert_eq!((vals, vecs), (&again.eigenvalues, &again.eigenvectors));
         assert_eq!(res.ritz_estimates, again.ritz_estimates);
         assert_eq!(res.operator_applications, again.operator_applications);
@@ -656,16 +592,17 @@ mod tests {
             tol: 1e-10,
             max_restarts: 300,
         };
-        let res = banded_run(&t, 0.0, &s);
+        let res = sparse_run(300, &t, 0.0, &s);
         let want = nearest(
-            &dense_eigenvalues(&t.to_dense()),
+            &dense_eigenvalues(&sparse(300, &t).to_dense()),
             0.0,
             res.eigenvalues.len(),
         );
         assert!(res.all_converged() && res.restarts > 3);
         assert!(worst_error(&res.eigenvalues, &want) < 1e-9);
         // Too few restarts: a partial result, not an error.
-        let part = banded_run(
+        let part = sparse_run(
+            300,
             &t,
             0.0,
             &ArnoldiSettings {

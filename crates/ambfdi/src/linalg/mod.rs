@@ -1,28 +1,43 @@
-//! Dense linear algebra for the rotor models: balancing, continuous Lyapunov
-//! equations and matrix exponentials (f64, `nalgebra` at the API, `faer` kernels inside).
+//! Linear algebra for the rotor models (f64; nalgebra types at every public API, faer kernels
+//! inside: faer is used nowhere else in the library).
 //!
 //! * [`balance`](mod@balance): diagonal power-of-two scaling `A_b = D^{-1} A D` (LAPACK `dgebal`).
+//! * [`eigen`](mod@eigen): dense eigen-decomposition (faer's QR algorithm), balanced or as is.
 //! * [`lyapunov`](mod@lyapunov): `A P + P A^T + Q = 0` by Bartels & Stewart on the real Schur
-//!   form (`schur`: Hessenberg + Francis QR as in LAPACK `dlahqr`; `sylvester`: the blocked
-//!   quasi-triangular solve), or by the sign-function iteration.
+//!   form (`schur`: Hessenberg + Francis QR as in LAPACK `dlahqr`, its SIMD kernels in `simd`;
+//!   `sylvester`: the blocked quasi-triangular solve), or by the sign-function iteration.
 //! * [`expm`](mod@expm): `e^A`, Van Loan's exact noise discretisation, zero-order hold.
+//! * [`arnoldi`](mod@arnoldi): shift-invert Arnoldi with Krylov-Schur restarts (`krylov`: its
+//!   Gram-Schmidt), for the lowest modes of large models.
+//! * [`sparse`](mod@sparse): sparse matrices and faer's sparse LU (the shift-invert solves).
+//! * [`dense`](mod@dense): complex LU solves and inverses, minimum-norm least squares and block
+//!   products on faer, for the modules above `linalg`.
 //!
-//! Results are deterministic: bit-identical for any rayon thread count.
+//! Results are deterministic: bit-identical for any rayon thread count. Routines that run in
+//! parallel take a [`Parallelism`] (default: the rayon pool the call runs in, which the host
+//! program chooses); nothing here sets a global (faer's `set_global_parallelism` is never called,
+//! nor any faer API that reads it). The only `unsafe` code is in `simd`, with its safety argument.
+#![deny(unsafe_code)]
 
 pub mod arnoldi;
 pub mod balance;
-pub mod banded;
+pub mod dense;
 pub mod eigen;
 pub mod error;
 pub mod expm;
 mod faer_bridge;
+mod krylov;
 pub mod lyapunov;
+mod parallelism;
 mod schur;
+#[allow(unsafe_code)]
+mod simd;
+pub mod sparse;
 pub mod state_space;
 mod sylvester;
 
 pub use balance::{Balancing, balance};
-pub use eigen::{EigenDecomposition, eigen};
+pub use eigen::{EigenDecomposition, eigen, eigenpairs};
 pub use error::LinalgError;
 pub use expm::{
     expm, expm_balanced, van_loan, van_loan_balanced, zoh, zoh_balanced, zoh_input,
@@ -30,8 +45,9 @@ pub use expm::{
 };
 pub use lyapunov::{
     LyapunovSolution, LyapunovSolver, lyapunov, lyapunov_balanced, lyapunov_residual,
-    lyapunov_sign, lyapunov_sign_balanced,
+    lyapunov_residual_with, lyapunov_sign, lyapunov_sign_balanced, lyapunov_sign_with,
 };
+pub use parallelism::Parallelism;
 pub use state_space::{StateSpace, StateSpaceError};
 
 use nalgebra::DMatrix;
@@ -123,14 +139,6 @@ pub(crate) fn symmetrize(a: &mut DMatrix<f64>) {
             a[(j, i)] = v;
         }
     }
-}
-
-/// Make faer's kernels sequential. faer's eigen-solvers and matrix products split their work
-/// across threads in a way that changes the rounding with the thread count; ambfdi parallelises
-/// over independent jobs instead, so that the same inputs give bit-identical results on any
-/// number of threads. Called before every faer decomposition the pipeline uses.
-pub fn sequential() {
-    faer::set_global_parallelism(faer::Par::Seq);
 }
 
 /// Seeded test matrices shared by the unit tests of this module.
