@@ -69,8 +69,8 @@ fn worst_difference(faults: &str, rate: f64, seconds: f64) -> f64 {
         .collect();
     assert_eq!(t.len(), derived.y.len());
     let mut worst: f64 = 0.0;
-    for c in 0..OUT.len() {
-        let pairs: &[usize] = if OUT[c] == "dz1" { &[0, 1] } else { &[0] };
+    for (c, name) in OUT.iter().enumerate() {
+        let pairs: &[usize] = if *name == "dz1" { &[0, 1] } else { &[0] };
         for &other in pairs {
             let (a, b) = (corr(&t, c, other), corr(&derived.y, c, other));
             let scale = (corr(&t, c, c) * corr(&t, other, other)).sqrt();

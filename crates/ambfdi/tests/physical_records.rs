@@ -130,7 +130,7 @@ fn simulate(faults: &str, seconds: f64, seed: u64, inject: bool) -> Generated {
         .collect();
     for &d in &force_dofs {
         let col = b.column(d);
-        q += &col * col.transpose() * w;
+        q += col * col.transpose() * w;
     }
     let mut vl = DMatrix::zeros(2 * n, 2 * n);
     vl.view_mut((0, 0), (n, n)).copy_from(&(-&a * h));

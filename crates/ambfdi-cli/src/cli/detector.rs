@@ -7,14 +7,13 @@ use serde_json::json;
 
 use super::args::{DetectArgs, EquationsArgs, TrainArgs};
 use super::model::load;
+use super::options::{map_option, speed_option, view_option, window_option};
 use super::output::{diagnosis_json, json_text};
 use super::progress::bar;
-use super::signals::view_arg;
 use ambfdi::bearing::AxisId;
 use ambfdi::diagnosis::{Detector, Stage, diagnose, train_detector};
-use ambfdi::record::{ChannelMap, ReadOptions, Record, write_atomic};
+use ambfdi::record::{ReadOptions, Record, write_atomic};
 use ambfdi::residual::{AxisEquations, MeasurementSet, Status, paper_networks, quantity_label};
-use ambfdi::simulation::View;
 
 pub fn train_cmd(a: TrainArgs) -> Result<()> {
     let cfg = load(&a.config)?;
@@ -233,31 +232,6 @@ pub fn load_detector(path: &Path) -> Result<Detector> {
     Detector::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
-/// `--view`, when given.
-pub fn view_option(v: &Option<String>) -> Result<Option<View>> {
-    v.as_deref().map(view_arg).transpose()
-}
-
-/// `--window`, checked.
-pub fn window_option(w: Option<f64>) -> Result<Option<f64>> {
-    match w {
-        Some(w) if !(w.is_finite() && w > 0.0) => {
-            bail!("--window {w}: the window must be a positive duration (s)")
-        }
-        w => Ok(w),
-    }
-}
-
-/// `--speed`, checked.
-pub fn speed_option(s: Option<f64>) -> Result<Option<f64>> {
-    match s {
-        Some(s) if !(s.is_finite() && s > 0.0) => {
-            bail!("--speed {s}: the speed must be a positive number of rpm")
-        }
-        s => Ok(s),
-    }
-}
-
 /// Read a record for a detector, printing how it was read to stderr.
 pub fn read_record(d: &Detector, data: &Path, options: &ReadOptions) -> Result<Record> {
     let record = Record::read(data, d, options)?;
@@ -265,14 +239,6 @@ pub fn read_record(d: &Detector, data: &Path, options: &ReadOptions) -> Result<R
         eprintln!("note: {n}");
     }
     Ok(record)
-}
-
-/// `--map`, loaded.
-pub fn map_option(p: &Option<std::path::PathBuf>) -> Result<Option<ChannelMap>> {
-    p.as_deref()
-        .map(ChannelMap::load)
-        .transpose()
-        .map_err(Into::into)
 }
 
 /// The exit code of a verdict for `detect --exit-status` (errors exit 2).

@@ -4,6 +4,7 @@ mod args;
 mod bench;
 mod detector;
 mod model;
+mod options;
 mod output;
 mod progress;
 mod report;

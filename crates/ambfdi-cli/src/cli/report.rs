@@ -7,8 +7,9 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use super::args::ReportArgs;
-use super::detector::{load_detector, map_option, read_record, view_option, window_option};
+use super::detector::{load_detector, read_record};
 use super::model::load;
+use super::options::{map_option, view_option, window_option};
 use super::progress::bar;
 use crate::report::{
     RecordSection, ReportInput, ReportSettings, bearing_channels, build_report, trace_from_sink,

@@ -7,6 +7,7 @@ use serde_json::json;
 
 use super::args::{CorrelateArgs, CovarianceArgs, SimulateArgs};
 use super::model::{load, speed_arg};
+use super::options::view_arg;
 use super::output::{json_f64, json_text, rows};
 use super::progress::bar;
 use ambfdi::analysis::covariance;
@@ -31,11 +32,6 @@ pub fn overridden_rig(cfg: &RigConfig, speed: Option<f64>, noise: Option<f64>) -
         rig.excitation.noise = rig.excitation.noise.at_level(p);
     }
     Ok(rig)
-}
-
-/// Parse `--view`.
-pub fn view_arg(s: &str) -> Result<View> {
-    View::parse(s).with_context(|| format!("--view {s}: expected `true` or `sensor`"))
 }
 
 pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
@@ -342,7 +338,7 @@ impl SampleSink for WindowBuffer {
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     let path: &Path = &a.data;
-    let map = super::detector::map_option(&a.map)?;
+    let map = super::options::map_option(&a.map)?;
     let head = read_header(path, map.as_ref())?;
     let header = head.labels.clone();
     let labels: Vec<String> = match a.channels.as_deref() {

@@ -65,7 +65,7 @@ pub fn keyphasor_speed(
         path: path.clone(),
         message: m,
     };
-    if !(hi > lo) {
+    if hi.is_nan() || hi <= lo {
         return Err(bad(format!(
             "the keyphasor column `{name}` is flat ({lo}): no pulse to take the speed from"
         )));

@@ -142,11 +142,10 @@ impl std::fmt::Display for ReadNote {
                 let velocities =
                     pick(&|c| (c.starts_with('d') && !c.starts_with("d_")).then(|| c.to_string()));
                 let commands = pick(&|c| c.strip_prefix("u_").map(String::from));
+                let velocity = |c: &str| c.starts_with('d') && !c.starts_with("d_");
                 let others = pick(&|c| {
-                    (!c.starts_with("xc")
-                        && !c.starts_with("u_")
-                        && !(c.starts_with('d') && !c.starts_with("d_")))
-                    .then(|| c.to_string())
+                    (!c.starts_with("xc") && !c.starts_with("u_") && !velocity(c))
+                        .then(|| c.to_string())
                 });
                 if !others.is_empty() {
                     parts.push(format!(
@@ -396,6 +395,25 @@ impl Record {
             .filter_map(|c| Derivation::can_derive(&cl, &inputs, c, rate).err())
             .map(|e| e.to_string())
             .collect();
+        if let Some(ad) = &detector.active {
+            let tests: Vec<String> = ad
+                .required_channels()
+                .into_iter()
+                .filter(|c| c.starts_with("d_") && !derivable.contains(c))
+                .collect();
+            if !tests.is_empty() {
+                return Err(content(format!(
+                    "the detector was trained with test signals on {} (its networks expect them), but the record lacks {}; record with the test signals on (ambfdi simulate --inject ..., or map the test-signal columns as test:<axis>) or train a detector without them",
+                    ad.design
+                        .signals
+                        .iter()
+                        .map(|s| s.axis.label())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    tests.join(", ")
+                )));
+            }
+        }
         if !missing.is_empty() {
             return Err(content(format!(
                 "the record cannot give what the detector reads: {}",
