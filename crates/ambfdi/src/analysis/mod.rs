@@ -1,4 +1,5 @@
-//! Analyses of the closed loop: modal, Campbell, harmonic response and covariance.
+//! Analyses of the closed loop: modal, Campbell (with mode tracks, crossings and separation
+//! margins), harmonic response, covariance and the model's spectrum.
 //! Each is a plain function returning a plain result struct.
 
 mod campbell;
@@ -6,7 +7,9 @@ mod covariance;
 mod harmonic;
 mod lowest;
 mod modal;
+mod spectrum;
 mod test_signal_design;
+mod tracking;
 
 pub use campbell::{CampbellPoint, CampbellResult, campbell, speed_range};
 pub use covariance::{Covariance, covariance, lyapunov_solver, noise_input, unit_noise_covariance};
@@ -19,8 +22,12 @@ pub use modal::{
     ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,
     undamped_frequencies,
 };
+pub use spectrum::{LineSource, ModelSpectrum, SpectralLine, model_spectrum, noise_psd};
 pub use test_signal_design::{
-    InjectionDesign, design_injection, injection_correlation, zoh_factor,
+    InjectionDesign, design_injection, injection_correlation, injection_lines, zoh_factor,
+};
+pub use tracking::{
+    Crossing, ModeTrack, SeparationMargin, TrackPoint, crossings, separation_margin, track_modes,
 };
 
 use crate::bearing::AxisId;

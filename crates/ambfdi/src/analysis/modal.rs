@@ -20,13 +20,20 @@ pub enum Whirl {
     Backward,
 }
 
-/// Nodal y and z amplitudes of a mode (complex, normalised to unit largest translation).
+/// Nodal y and z amplitudes of a mode and their slopes (complex, normalised to unit largest
+/// translation): with the element's Hermite shape functions they give the shape along the shaft.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModeShape {
     /// y at each node, `[re, im]`.
     pub y: Vec<[f64; 2]>,
     /// z at each node, `[re, im]`.
     pub z: Vec<[f64; 2]>,
+    /// Slope phi = dy/dx at each node, `[re, im]` (1/m in these units).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub phi: Vec<[f64; 2]>,
+    /// Slope theta = dz/dx at each node, `[re, im]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub theta: Vec<[f64; 2]>,
 }
 
 /// One oscillatory mode (eigenvalue with positive imaginary part).
@@ -48,6 +55,24 @@ pub struct Mode {
     /// Mode shape (only when requested).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shape: Option<ModeShape>,
+}
+
+impl Mode {
+    /// Logarithmic decrement `2 pi zeta / sqrt(1 - zeta^2)`: the log of the ratio of successive
+    /// peaks of the free decay (infinite for an overdamped mode).
+    pub fn log_decrement(&self) -> f64 {
+        let z = self.damping_ratio;
+        if z >= 1.0 {
+            f64::INFINITY
+        } else {
+            2.0 * std::f64::consts::PI * z / (1.0 - z * z).sqrt()
+        }
+    }
+
+    /// Overdamped in practice: no oscillation worth the name (damping ratio of 0.9 or more).
+    pub fn is_overdamped(&self) -> bool {
+        self.damping_ratio >= 0.9
+    }
 }
 
 /// Settings of [`modal_analysis`].
@@ -237,6 +262,8 @@ fn mode_shape(v: &DVector<Complex<f64>>, map: DofMap) -> ModeShape {
     ModeShape {
         y: pick(DofKind::Y),
         z: pick(DofKind::Z),
+        phi: pick(DofKind::Phi),
+        theta: pick(DofKind::Theta),
     }
 }
 
@@ -261,4 +288,27 @@ pub fn undamped_frequencies(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Vec<f6
         .collect();
     f.sort_by(f64::total_cmp);
     Ok(f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_decrement_of_a_damping_ratio() {
+        let m = |z: f64| Mode {
+            natural_frequency_hz: 1.0,
+            damped_frequency_hz: 1.0,
+            damping_ratio: z,
+            whirl: Whirl::Forward,
+            eigenvalue: [0.0, 1.0],
+            mechanical_fraction: 1.0,
+            shape: None,
+        };
+        // 2 pi 0.1 / sqrt(0.99).
+        assert!((m(0.1).log_decrement() - 0.631_483_9).abs() < 1e-6);
+        // Light damping: about 2 pi zeta.
+        assert!((m(0.001).log_decrement() - 2e-3 * std::f64::consts::PI).abs() < 1e-8);
+        assert!(m(1.0).log_decrement().is_infinite() && m(0.95).is_overdamped());
+    }
 }

@@ -274,8 +274,50 @@ fn mean_squares(
     Ok((total_x, total_i))
 }
 
+/// A line of a periodic response: its frequency (rad/s) and complex state amplitudes.
+pub type Line = (f64, DVector<Complex<f64>>);
+
+/// The periodic response to test signals (held over each sample), line by line: `(w_m, X_m)` with
+/// `X_m = sum_s (j w_m I - A)^{-1} b_s Z(w_m) D_s,m` for every line `m` of any signal, by frequency.
+/// The state responds as `Re(X_m e^{j w_m t})` (0-peak amplitude `|X_m|`).
+///
+/// # Errors
+/// A signal on an axis that is not an AMB axis, or a failed solve.
+pub fn injection_lines(
+    cl: &ClosedLoop,
+    signals: &[TestSignal],
+) -> Result<Vec<Line>, AnalysisError> {
+    let n = cl.n_states();
+    if signals.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
+    let mut bins: Vec<usize> = signals
+        .iter()
+        .flat_map(|s| s.bins.iter().copied())
+        .collect();
+    bins.sort_unstable();
+    bins.dedup();
+    let mut out = Vec::with_capacity(bins.len());
+    for &m in &bins {
+        let mut x = DVector::from_element(n, Complex::new(0.0, 0.0));
+        let mut omega = 0.0;
+        for s in signals {
+            let h = 1.0 / s.rate_hz;
+            omega = 2.0 * PI * m as f64 * s.rate_hz / s.period() as f64;
+            let d = s.bin_amplitude(m);
+            if d.norm() == 0.0 {
+                continue;
+            }
+            x += command_response(cl, &ab, &bal, s.axis, omega, h)? * d;
+        }
+        out.push((omega, x));
+    }
+    Ok(out)
+}
+
 /// Zero-lag correlation of the periodic response to test signals (held over each sample):
-/// `sum_m 0.5 Re(X_m X_m^H)`, `X_m = sum_s (j w_m I - A)^{-1} b_s Z(w_m) D_s,m` over every line.
+/// `sum_m 0.5 Re(X_m X_m^H)` over the lines of [`injection_lines`].
 ///
 /// # Errors
 /// A signal on an axis that is not an AMB axis, or a failed solve.
@@ -285,27 +327,7 @@ pub fn injection_correlation(
 ) -> Result<nalgebra::DMatrix<f64>, AnalysisError> {
     let n = cl.n_states();
     let mut p = nalgebra::DMatrix::zeros(n, n);
-    if signals.is_empty() {
-        return Ok(p);
-    }
-    let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
-    let mut bins: Vec<usize> = signals
-        .iter()
-        .flat_map(|s| s.bins.iter().copied())
-        .collect();
-    bins.sort_unstable();
-    bins.dedup();
-    for &m in &bins {
-        let mut x = DVector::from_element(n, Complex::new(0.0, 0.0));
-        for s in signals {
-            let d = s.bin_amplitude(m);
-            if d.norm() == 0.0 {
-                continue;
-            }
-            let h = 1.0 / s.rate_hz;
-            let omega = 2.0 * PI * m as f64 * s.rate_hz / s.period() as f64;
-            x += command_response(cl, &ab, &bal, s.axis, omega, h)? * d;
-        }
+    for (_, x) in injection_lines(cl, signals)? {
         p += super::harmonic_correlation(&x);
     }
     Ok(p)

@@ -15,6 +15,7 @@ mod passive;
 mod record;
 mod signature;
 mod train;
+mod trend;
 mod verdict;
 
 pub use calibrate::{CalibrationSettings, HealthyRecord, calibrate, healthy_records};
@@ -38,6 +39,7 @@ pub use signature::{
     signature_table,
 };
 pub use train::{DetectorSettings, Stage, train_detector};
+pub use trend::window_msd;
 pub use verdict::{
     BlindSpot, DataProblem, DiagnosedFault, Estimate, Exceedance, Hypothesis, Note, Remedy,
     ResidualId, Source, Status,

@@ -133,6 +133,20 @@ impl ShaftElement {
         )
     }
 
+    /// The cubic Hermite shape functions at `xi = s / L` (0 at node a, 1 at node b), on
+    /// `(u_a, slope_a, u_b, slope_b)`: `u(s) = N . q`, the Euler-Bernoulli element's displacement
+    /// field (the one its stiffness and consistent mass are integrated from).
+    pub fn hermite(&self, xi: f64) -> [f64; 4] {
+        let l = self.length;
+        let (x2, x3) = (xi * xi, xi * xi * xi);
+        [
+            1.0 - 3.0 * x2 + 2.0 * x3,
+            l * (xi - 2.0 * x2 + x3),
+            3.0 * x2 - 2.0 * x3,
+            l * (x3 - x2),
+        ]
+    }
+
     /// Mass of the element (kg).
     pub fn total_mass(&self) -> f64 {
         self.density * self.area * self.length

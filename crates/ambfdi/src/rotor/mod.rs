@@ -4,6 +4,7 @@
 mod disc;
 mod dof;
 mod element;
+mod interpolate;
 
 pub use disc::Disc;
 pub use dof::{Direction, DofKind, DofMap};

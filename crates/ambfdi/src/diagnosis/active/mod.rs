@@ -6,9 +6,11 @@
 
 mod build;
 mod decide;
+mod trend;
 
 pub use build::{build_active, build_active_from, simulate_active};
 pub use decide::{decide, diagnose_active};
+pub use trend::{ActiveBlock, BlockEstimate, active_trend};
 
 use serde::{Deserialize, Serialize};
 
