@@ -1,7 +1,8 @@
-//! The report: `reproduce --report` and `report` write a self-contained page and its figures;
-//! every SVG is well-formed XML carrying its axis labels, every PNG decodes at its size, the page
-//! parses, links only to files beside it and names every case of the study. Failures are clear
-//! and leave no partial page.
+//! The report: `reproduce --report` and `report` write a self-contained page (figures inline as
+//! SVG, PNG copies as data URIs) and the figures beside it; every SVG is well-formed XML carrying
+//! its axis labels, every PNG decodes at its size, the page parses, refers to no file or URL and
+//! names every case of the study; a record's page opens with its verdict and what to do.
+//! Failures are clear and leave no partial page.
 
 mod common;
 
@@ -26,7 +27,9 @@ fn study_figures() -> Vec<(&'static str, (u32, u32), Vec<&'static str>)> {
                 plot::DAMPING_LABEL,
                 "forward whirl",
                 "backward whirl",
-                "1x (speed / 60)",
+                "1x",
+                "2x",
+                "operating band",
             ],
         ),
         ("modes", std, vec![plot::POSITION_LABEL, plot::SHAPE_LABEL]),
@@ -50,6 +53,17 @@ fn study_figures() -> Vec<(&'static str, (u32, u32), Vec<&'static str>)> {
             "orbits",
             std,
             vec![plot::ORBIT_Y_LABEL, plot::ORBIT_Z_LABEL],
+        ),
+        (
+            "spectra",
+            std,
+            vec![
+                plot::SPECTRUM_FREQUENCY_LABEL,
+                plot::AMPLITUDE_LABEL,
+                "model: noise",
+                "1x",
+                "z4",
+            ],
         ),
         (
             "signatures",
@@ -135,8 +149,9 @@ fn check_figures(dir: &Path, figures: &[(&str, (u32, u32), Vec<&str>)]) {
     }
 }
 
-/// Parse index.html as XML; check that its links and images point at files in `dir` (no URL,
-/// no script) and return its text content.
+/// Parse index.html as XML; check that it is self-contained (every figure inline as SVG, no
+/// link or image to a file or URL but the PNG copies as data URIs, no script), that its anchors
+/// resolve, and return its text content.
 fn check_page(dir: &Path) -> String {
     let text = std::fs::read_to_string(dir.join("index.html")).unwrap();
     let opt = roxmltree::ParsingOptions {
@@ -150,6 +165,7 @@ fn check_page(dir: &Path) -> String {
     let mut targets = Vec::new();
     for n in doc.descendants().filter(|n| n.is_element()) {
         assert_ne!(n.tag_name().name(), "script", "the page needs no script");
+        assert_ne!(n.tag_name().name(), "img", "figures are inline, not images");
         if let Some(id) = n.attribute("id") {
             ids.insert(id.to_string());
         }
@@ -159,23 +175,48 @@ fn check_page(dir: &Path) -> String {
             }
         }
     }
-    assert!(targets.iter().any(|t| t.ends_with(".svg")));
     for t in &targets {
         if let Some(id) = t.strip_prefix('#') {
             assert!(ids.contains(id), "link to a missing anchor {t}");
             continue;
         }
         assert!(
-            !t.contains(':') && !t.starts_with('/'),
-            "not a file beside the page: {t}"
+            t.starts_with("data:image/png;base64,"),
+            "the page refers to something outside it: {}",
+            &t[..t.len().min(60)]
         );
+    }
+    // Every figure holds its SVG inline, with its frames and axis labels for the layout check.
+    let figures: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("figure"))
+        .collect();
+    assert!(!figures.is_empty());
+    for f in &figures {
         assert!(
-            dir.join(t).is_file(),
-            "index.html links to {t}, which is not in the directory"
+            f.children().any(|c| c.tag_name().name() == "svg"),
+            "{:?} has no inline SVG",
+            f.attribute("id")
         );
+        assert!(!f.attribute("data-frames").unwrap_or("").is_empty());
+        let axes = f.attribute("data-axes").unwrap_or("");
+        for a in axes
+            .split('|')
+            .filter(|a| !plot::CATEGORY_LABELS.contains(a))
+        {
+            assert!(
+                a.contains('(') && a.ends_with(')'),
+                "{:?}: axis label {a:?} has no unit",
+                f.attribute("id")
+            );
+        }
     }
     doc.descendants()
         .filter(|n| n.is_text())
+        .filter(|n| {
+            n.ancestors()
+                .all(|a| !a.has_tag_name("svg") && !a.has_tag_name("style"))
+        })
         .filter_map(|n| n.text())
         .collect::<Vec<_>>()
         .join(" ")
@@ -218,10 +259,14 @@ fn the_study_page_parses_links_files_beside_it_and_names_every_case() {
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
     for (name, _, _) in study_figures() {
         assert!(
-            html.contains(&format!("src=\"{name}.svg\"")),
-            "the page does not show {name}.svg"
+            html.contains(&format!("<figure id=\"fig-{name}\"")),
+            "the page does not show {name}"
         );
     }
+    // Each caveat once: the blind spots every case shares are stated a single time.
+    let caveat = "cannot see";
+    let n = text.matches(caveat).count();
+    assert!(n <= 2, "the caveat {caveat:?} appears {n} times");
     // Nothing but the report in the directory: no partial file left behind.
     for e in std::fs::read_dir(dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
@@ -265,11 +310,27 @@ fn a_report_of_a_record_diagnoses_it_and_shows_its_signals() {
     figs.push((
         "record_msd",
         (plot::FIGURE_WIDTH, plot::TALL_FIGURE_HEIGHT),
-        vec![plot::MSD_LABEL, "threshold", "A1c"],
+        vec![plot::MSD_LABEL, "threshold", "A1c", "15.8"],
+    ));
+    figs.push((
+        "record_trend",
+        (plot::FIGURE_WIDTH, plot::FIGURE_HEIGHT),
+        vec![plot::RECORD_TIME_LABEL, plot::WINDOW_MSD_LABEL, "A1c"],
     ));
     check_figures(&out, &figs);
     let text = check_page(&out);
-    assert!(text.contains("Diagnosis of the record r.csv"), "{text}");
+    // The verdict first: before the evidence, the rig and the modes.
+    let at = |s: &str| {
+        text.find(s)
+            .unwrap_or_else(|| panic!("the page lacks {s:?}"))
+    };
+    assert!(at("Verdict on r.csv: fault") < at("The evidence"));
+    assert!(at("What to do") < at("The evidence"));
+    assert!(at("The evidence") < at("Stability and modes"));
+    assert!(
+        text.contains("The z1 probe reads 84.2 % of its nominal 19000 V/m"),
+        "what to do names the probe: {text}"
+    );
     assert!(
         text.contains("sensor gain z1"),
         "the diagnosis names the fault"
@@ -289,9 +350,19 @@ fn a_report_of_a_record_diagnoses_it_and_shows_its_signals() {
         .stdout,
     )
     .unwrap();
-    let from_report: serde_json::Value =
+    let mut from_report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
             .unwrap();
+    // The report adds the per-window values; the rest is detect's document.
+    let per_window = from_report
+        .as_object_mut()
+        .unwrap()
+        .remove("per_window")
+        .expect("diagnosis.json carries the per-window values");
+    let windows = per_window["windows"].as_array().unwrap();
+    assert_eq!(windows.len(), 2, "{per_window}");
+    assert!(windows[0]["msd_percent"]["A1c"].as_f64().unwrap() > 10.0);
+    assert_eq!(per_window["window_s"], 1.0);
     assert_eq!(from_report, v, "report and detect disagree");
     assert_eq!(v["status"], "fault", "{v}");
     assert!(

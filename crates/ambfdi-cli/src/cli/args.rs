@@ -72,7 +72,10 @@ pub struct ReportArgs {
     /// Seed of the short simulations shown (and of the training, when one is trained).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output directory: index.html and every figure as SVG and PNG.
+    /// Give vibration amplitudes (unbalance response, spectra) peak-to-peak instead of 0-peak.
+    #[arg(long)]
+    pub pk_pk: bool,
+    /// Output directory: index.html (self-contained) and every figure as SVG and PNG.
     #[arg(long, value_name = "DIR")]
     pub out: std::path::PathBuf,
 }

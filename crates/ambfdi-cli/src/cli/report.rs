@@ -10,15 +10,18 @@ use super::args::ReportArgs;
 use super::detector::{load_detector, read_record, view_option, window_option};
 use super::model::load;
 use super::progress::bar;
+use crate::plot::Amplitude;
 use crate::report::{
-    RecordSection, ReportInput, ReportSettings, bearing_channels, build_report, trace_from_sink,
-    write_report,
+    RecordEvidence, RecordSection, ReportInput, ReportSettings, bearing_channels, build_report,
+    trace_from_sink, write_report,
 };
 use ambfdi::config::{self, RigConfig};
-use ambfdi::diagnosis::{Detector, diagnose, train_detector};
-use ambfdi::record::{ReadOptions, read_csv};
+use ambfdi::correlation::{AveragedSpectra, WelchSink};
+use ambfdi::diagnosis::active::active_trend;
+use ambfdi::diagnosis::{Detector, diagnose, train_detector, window_msd};
+use ambfdi::record::{ReadOptions, Record, read_csv};
 use ambfdi::rig::Rig;
-use ambfdi::simulation::{SampleSink, SimulationError, VecSink};
+use ambfdi::simulation::{SampleSink, SimulationError, VecSink, View};
 use ambfdi::study::StudyResult;
 
 /// The command line as typed (program name shortened to `ambfdi`).
@@ -28,31 +31,76 @@ fn command_line() -> String {
     v.join(" ")
 }
 
-/// Keeps the first `limit` samples and ignores the rest.
-struct FirstSamples {
+/// Keeps the first `limit` samples and averages the spectra of all (the report's view of a
+/// record's samples, in bounded memory).
+struct ReportSamples {
     limit: usize,
     kept: VecSink,
+    spectra: WelchSink,
 }
 
-impl SampleSink for FirstSamples {
+impl SampleSink for ReportSamples {
     fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
         if self.kept.t.len() < self.limit {
             self.kept.accept(k, t, y)?;
         }
-        Ok(())
+        self.spectra.accept(k, t, y)
     }
 }
 
-/// Diagnose a record and keep its first samples at the bearings.
+/// Read the samples the report shows of a record (the only place the report reads samples): its
+/// first `first` samples of `labels` for the signal figures, and the averaged spectra of those
+/// channels over segments of `segment` samples at `rate_hz`, streamed (memory of one segment).
+fn read_samples(
+    data: &Path,
+    labels: &[String],
+    first: usize,
+    segment: usize,
+    rate_hz: f64,
+) -> Result<(VecSink, AveragedSpectra)> {
+    let mut sink = ReportSamples {
+        limit: first.max(2),
+        kept: VecSink::default(),
+        spectra: WelchSink::new(labels.to_vec(), segment, rate_hz),
+    };
+    read_csv(data, Some(labels), &mut sink)?;
+    Ok((sink.kept, sink.spectra.finish()))
+}
+
+/// The evidence window by window of a record read for a detector.
+fn window_evidence(d: &Detector, record: &Record, view: View) -> Result<RecordEvidence> {
+    let window_msd = if d.networks.is_empty() {
+        Default::default()
+    } else {
+        window_msd(d, &record.evidence.windows)?
+    };
+    let active_trend = match (&d.active, &record.evidence.spectra) {
+        (Some(ad), Some(s)) => {
+            let period_s = ad.design.period as f64 / ad.design.rate_hz;
+            let per = ((record.evidence.settings.window_s / period_s).round() as usize).max(3);
+            active_trend(ad, s, view, per)?
+        }
+        _ => Vec::new(),
+    };
+    Ok(RecordEvidence {
+        window_msd,
+        active_trend,
+        spectrum: None,
+    })
+}
+
+/// Diagnose a record, compute its evidence window by window, and read its first samples and its
+/// spectra at the bearings.
 fn record_section(
     d: &Detector,
     rig: &Rig,
     data: &Path,
     options: &ReadOptions,
-    seconds: f64,
+    settings: &ReportSettings,
 ) -> Result<RecordSection> {
     let record = read_record(d, data, options)?;
     let diagnosis = diagnose(d, &record)?;
+    let mut evidence = window_evidence(d, &record, diagnosis.record.view)?;
     let rate = diagnosis.record.rate_hz;
     let name = data
         .file_name()
@@ -75,7 +123,7 @@ fn record_section(
         (
             None,
             Some(format!(
-                "The record has no column {}: its signals are not shown.",
+                "The record has no column {}: its signals and spectra are not shown.",
                 missing
                     .iter()
                     .map(|s| s.as_str())
@@ -84,17 +132,12 @@ fn record_section(
             )),
         )
     } else {
-        let mut sink = FirstSamples {
-            limit: ((seconds * rate).round() as usize).max(2),
-            kept: VecSink::default(),
-        };
-        read_csv(data, Some(&labels), &mut sink)?;
+        let first = (settings.signal_seconds * rate).round() as usize;
+        let segment = ((settings.spectrum_segment_s * rate).round() as usize).max(8);
+        let (kept, spectra) = read_samples(data, &labels, first, segment, rate)?;
+        evidence.spectrum = (spectra.segments > 0).then_some(spectra);
         (
-            Some(trace_from_sink(
-                &format!("record {name}"),
-                &labels,
-                &sink.kept,
-            )),
+            Some(trace_from_sink(&format!("record {name}"), &labels, &kept)),
             None,
         )
     };
@@ -103,6 +146,7 @@ fn record_section(
         diagnosis,
         trace,
         note,
+        evidence,
     })
 }
 
@@ -115,8 +159,9 @@ fn make_report(input: &ReportInput, out: &Path) -> Result<()> {
     write_report(out, &report)
         .with_context(|| format!("writing the report into {}", out.display()))?;
     eprintln!(
-        "wrote {} and {} figures (SVG and PNG) in {:.2} s",
+        "wrote {} ({} bytes, self-contained) and its {} figures as SVG and PNG in {:.2} s",
         out.join("index.html").display(),
+        report.html.len(),
         report.figures.len(),
         t0.elapsed().as_secs_f64()
     );
@@ -188,6 +233,11 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
     let settings = ReportSettings {
         seed: a.seed,
         view: view.unwrap_or_default(),
+        amplitude: if a.pk_pk {
+            Amplitude::PeakPeak
+        } else {
+            Amplitude::ZeroPeak
+        },
         ..ReportSettings::default()
     };
     let options = ReadOptions {
@@ -196,13 +246,7 @@ pub fn report_cmd(a: ReportArgs) -> Result<()> {
         speed_rpm: None,
     };
     let record = match &a.data {
-        Some(p) => Some(record_section(
-            &detector,
-            &rig,
-            p,
-            &options,
-            settings.signal_seconds,
-        )?),
+        Some(p) => Some(record_section(&detector, &rig, p, &options, &settings)?),
         None => None,
     };
     let input = ReportInput {

@@ -1,6 +1,7 @@
 //! Rendering a figure twice, to SVG text and to an RGB bitmap encoded as PNG, with the embedded
 //! font (no fontconfig, no freetype, no system library).
 
+use std::cell::RefCell;
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
@@ -41,6 +42,20 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
     }
 }
 
+/// The font family written into the SVG: the embedded font by name, so that a browser with
+/// DejaVu Sans lays the text out as the bitmap was, and a sans-serif one otherwise.
+pub const SVG_FONT_FAMILY: &str = "DejaVu Sans, Verdana, sans-serif";
+
+thread_local! {
+    /// The plotting frames of the figure being drawn (pixels: x0, y0, x1, y1).
+    static FRAMES: RefCell<Vec<[i32; 4]>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Note a plotting frame of the figure being drawn (its plot area in pixels, inclusive ranges).
+pub(crate) fn note_frame(x: std::ops::Range<i32>, y: std::ops::Range<i32>) {
+    FRAMES.with(|f| f.borrow_mut().push([x.start, y.start, x.end, y.end]));
+}
+
 /// One rendered figure: its file stem, title, the axis labels it carries, and both renderings.
 #[derive(Debug, Clone)]
 pub struct Figure {
@@ -50,6 +65,9 @@ pub struct Figure {
     pub title: String,
     /// The axis labels drawn (with units), for captions and checks.
     pub axis_labels: Vec<String>,
+    /// The plotting frames (plot areas, in pixels: x0, y0, x1, y1), for the layout checks: no
+    /// text may cross their edges.
+    pub frames: Vec<[i32; 4]>,
     /// Width (px).
     pub width: u32,
     /// Height (px).
@@ -112,12 +130,18 @@ pub(crate) fn render_sized<D: Draw>(
 ) -> Result<Figure, PlotError> {
     ensure_font()?;
     let mut svg = String::new();
+    FRAMES.with(|f| f.borrow_mut().clear());
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         drawing.draw(&titled(&root, title)?)?;
         root.present()?;
     }
+    let frames = FRAMES.with(|f| std::mem::take(&mut *f.borrow_mut()));
+    let svg = svg.replace(
+        &format!("font-family=\"{FONT}\""),
+        &format!("font-family=\"{SVG_FONT_FAMILY}\""),
+    );
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
@@ -125,10 +149,12 @@ pub(crate) fn render_sized<D: Draw>(
         drawing.draw(&titled(&root, title)?)?;
         root.present()?;
     }
+    FRAMES.with(|f| f.borrow_mut().clear());
     Ok(Figure {
         name: name.to_string(),
         title: title.to_string(),
         axis_labels: axis_labels.iter().map(|s| s.to_string()).collect(),
+        frames,
         width: w,
         height: h,
         svg,

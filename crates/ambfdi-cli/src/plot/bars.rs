@@ -5,6 +5,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::backend::{Draw, render_sized};
+use super::signature::NETWORK_LABEL;
 use super::style::{
     AXIS, GRID, GRID_LIGHT, HPos, Mark, REFERENCE, SMALL, TICK, VPos, colour, key, lighter,
     log_tick, text, text_at,
@@ -15,6 +16,22 @@ use super::{FIGURE_WIDTH, Figure, PlotError, TALL_FIGURE_HEIGHT};
 pub const MSD_LABEL: &str = "MSD (%)";
 /// Axis label: the cases.
 pub const CASE_LABEL: &str = "Case";
+
+/// A bar's value as written on it: three significant digits, `-` when not finite.
+fn bar_value(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".into();
+    }
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if a >= 1e-3 {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
 
 /// One group of bars: a case's MSD per network, and the published values where there are some.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,12 +60,14 @@ struct BarsDraw {
     floor: f64,
     top: f64,
     any_paper: bool,
+    label_bars: bool,
 }
 
 /// Grouped bars of MSD (%) (`name.svg`, `name.png`, 1200 x 1000): one panel per entry of
 /// `panels` (at most four), groups = cases, bars = `networks`, a black mark at each network's
 /// threshold (`thresholds`, %, aligned with `networks`). Values below the axis floor are drawn
-/// at the floor.
+/// at the floor. With `label_bars`, each bar carries its value above it and its network's name
+/// below it (for few cases: a record's bars).
 ///
 /// # Errors
 /// [`PlotError::Data`] when the lengths disagree or there is no case.
@@ -58,6 +77,7 @@ pub fn msd_bars_figure(
     panels: &[MsdPanel],
     networks: &[String],
     thresholds: &[f64],
+    label_bars: bool,
 ) -> Result<Figure, PlotError> {
     if networks.is_empty() || thresholds.len() != networks.len() {
         return Err(PlotError::Data(format!(
@@ -106,6 +126,7 @@ pub fn msd_bars_figure(
         thresholds: thresholds.to_vec(),
         floor,
         top,
+        label_bars,
     };
     render_sized(
         name,
@@ -142,9 +163,14 @@ impl BarsDraw {
             .max_light_lines(2)
             .y_label_formatter(&|v| log_tick(*v));
         if last {
-            m.x_desc(CASE_LABEL);
+            m.x_desc(if self.label_bars {
+                NETWORK_LABEL
+            } else {
+                CASE_LABEL
+            });
         }
         m.draw()?;
+        super::style::frame(&chart);
         let nets = self.networks.len() as f64;
         let slot = 0.84 / nets;
         let clamp = |v: f64| {
@@ -167,6 +193,25 @@ impl BarsDraw {
                     [(s0, self.floor), (s0 + ow, clamp(ours))],
                     col.filled(),
                 )))?;
+                if self.label_bars {
+                    let mid = s0 + ow / 2.0;
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at((mid, clamp(ours)))
+                            + Text::new(
+                                bar_value(ours),
+                                (0, -6),
+                                text_at(SMALL + 1.0, HPos::Center, VPos::Bottom),
+                            ),
+                    ))?;
+                    chart.draw_series(std::iter::once(
+                        EmptyElement::at((mid, self.floor))
+                            + Text::new(
+                                self.networks[k].clone(),
+                                (0, 8),
+                                text_at(SMALL + 1.0, HPos::Center, VPos::Top),
+                            ),
+                    ))?;
+                }
                 if let Some(paper) = &c.paper {
                     let x = s0 + ow;
                     let v = clamp(paper[k]);
@@ -187,6 +232,9 @@ impl BarsDraw {
                         REFERENCE.stroke_width(3),
                     )))?;
                 }
+            }
+            if self.label_bars {
+                continue;
             }
             chart.draw_series(std::iter::once(
                 EmptyElement::at((i as f64, self.floor))

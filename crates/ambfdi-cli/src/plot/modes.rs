@@ -1,4 +1,5 @@
-//! Mode shapes: the y and z displacements of the lowest rotor modes along the shaft.
+//! Mode shapes: the y and z displacements of the lowest rotor modes along the shaft, drawn as the
+//! FE solution between the nodes (the elements' Hermite shape functions, computed by the caller).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -6,7 +7,6 @@ use plotters::prelude::*;
 use super::backend::{Draw, render};
 use super::style::{Mark, OPERATING, REFERENCE, builder, colour, key, mesh, number, padded};
 use super::{Figure, PlotError};
-use ambfdi::analysis::{Mode, Whirl};
 
 /// Axis label: position along the shaft.
 pub const POSITION_LABEL: &str = "Position along the shaft x (m)";
@@ -52,54 +52,69 @@ pub fn whirl_profiles(y: &[[f64; 2]], z: &[[f64; 2]], forward: bool) -> (Vec<f64
     (proj(y, ry), proj(z, rz))
 }
 
+/// A mode's shape along the shaft for the figure: the complex y and z fields at points `x` (the
+/// FE solution between the nodes, from the elements' shape functions), and which points are nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeCurve {
+    /// Panel caption (mode number, frequency, whirl, damping, shape).
+    pub caption: String,
+    /// Forward whirl (for the z profile's quarter period).
+    pub forward: bool,
+    /// Positions along the shaft (m).
+    pub x: Vec<f64>,
+    /// y at each position, `[re, im]`.
+    pub y: Vec<[f64; 2]>,
+    /// z at each position, `[re, im]`.
+    pub z: Vec<[f64; 2]>,
+    /// Indices of the nodes in `x`.
+    pub nodes: Vec<usize>,
+}
+
 struct Panel {
     caption: String,
+    x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
+    nodes: Vec<usize>,
 }
 
 struct ModesDraw {
-    x: Vec<f64>,
+    x_range: (f64, f64),
     bearings: Vec<f64>,
     panels: Vec<Panel>,
 }
 
-/// Mode shapes of modes that carry shapes (`modes.svg`, `modes.png`): one panel per mode (at most
-/// six), y and z along the shaft; `x_m` are the node positions (m) and `bearing_x_m` the bearing
-/// positions (m), marked on the axis.
+/// Mode shapes (`modes.svg`, `modes.png`): one panel per mode (at most six), the y and z fields
+/// along the shaft as curves with the nodes marked; `bearing_x_m` are the bearing positions (m),
+/// marked on the axis.
 ///
 /// # Errors
-/// [`PlotError::Data`] when no mode has a shape or the shapes do not match the nodes.
+/// [`PlotError::Data`] when there is no mode or a curve's lengths disagree.
 pub fn mode_shapes_figure(
-    x_m: &[f64],
+    curves: &[ModeCurve],
     bearing_x_m: &[f64],
-    modes: &[Mode],
     speed_rpm: f64,
 ) -> Result<Figure, PlotError> {
     let mut panels = Vec::new();
-    for (i, m) in modes.iter().take(6).enumerate() {
-        let Some(s) = &m.shape else { continue };
-        if s.y.len() != x_m.len() || s.z.len() != x_m.len() {
+    for c in curves.iter().take(6) {
+        if c.y.len() != c.x.len()
+            || c.z.len() != c.x.len()
+            || c.nodes.iter().any(|&i| i >= c.x.len())
+        {
             return Err(PlotError::Data(format!(
-                "mode shapes: {} nodes in the shape, {} positions",
-                s.y.len(),
-                x_m.len()
+                "mode shapes: {} positions, {} y and {} z values",
+                c.x.len(),
+                c.y.len(),
+                c.z.len()
             )));
         }
-        let (y, z) = whirl_profiles(&s.y, &s.z, m.whirl == Whirl::Forward);
+        let (y, z) = whirl_profiles(&c.y, &c.z, c.forward);
         panels.push(Panel {
-            caption: format!(
-                "mode {}: {} Hz, {}, \u{3b6} {} %",
-                i + 1,
-                number(m.damped_frequency_hz),
-                match m.whirl {
-                    Whirl::Forward => "forward",
-                    Whirl::Backward => "backward",
-                },
-                number(100.0 * m.damping_ratio)
-            ),
+            caption: c.caption.clone(),
+            x: c.x.clone(),
             y,
             z,
+            nodes: c.nodes.clone(),
         });
     }
     if panels.is_empty() {
@@ -107,8 +122,16 @@ pub fn mode_shapes_figure(
             "mode shapes: no mode carries a shape".into(),
         ));
     }
+    let lo = panels
+        .iter()
+        .flat_map(|p| p.x.iter().copied())
+        .fold(f64::INFINITY, f64::min);
+    let hi = panels
+        .iter()
+        .flat_map(|p| p.x.iter().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
     let d = ModesDraw {
-        x: x_m.to_vec(),
+        x_range: padded(lo, hi, 0.06),
         bearings: bearing_x_m.to_vec(),
         panels,
     };
@@ -128,17 +151,18 @@ impl Draw for ModesDraw {
         let area = key(
             area,
             &[
-                (Mark::LineDot(colour(0), 3), "y".into()),
-                (Mark::DashedSquare(colour(1), 3), "z".into()),
+                (Mark::LineDot(colour(0), 3), "y (dots: nodes)".into()),
+                (
+                    Mark::DashedSquare(colour(1), 3),
+                    "z (squares: nodes)".into(),
+                ),
                 (Mark::Triangle(OPERATING), "bearing".into()),
             ],
         )?;
         let cols = 3.min(self.panels.len());
         let rows = self.panels.len().div_ceil(cols);
         let cells = area.split_evenly((rows, cols));
-        let lo = self.x.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = self.x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (x0, x1) = padded(lo, hi, 0.06);
+        let (x0, x1) = self.x_range;
         for (p, cell) in self.panels.iter().zip(cells.iter()) {
             let mut chart =
                 builder(cell, Some(&p.caption), 70).build_cartesian_2d(x0..x1, -1.25..1.25)?;
@@ -158,26 +182,23 @@ impl Draw for ModesDraw {
                     .iter()
                     .map(|&b| TriangleMarker::new((b, -1.12), 9, OPERATING.filled())),
             )?;
-            let y_style = colour(0).stroke_width(3);
             chart.draw_series(LineSeries::new(
-                self.x.iter().copied().zip(p.y.iter().copied()),
-                y_style,
+                p.x.iter().copied().zip(p.y.iter().copied()),
+                colour(0).stroke_width(3),
             ))?;
             chart.draw_series(
-                self.x
+                p.nodes
                     .iter()
-                    .zip(p.y.iter())
-                    .map(|(&x, &y)| Circle::new((x, y), 5, colour(0).filled())),
+                    .map(|&i| Circle::new((p.x[i], p.y[i]), 5, colour(0).filled())),
             )?;
-            let z_style = colour(1).stroke_width(3);
             chart.draw_series(DashedLineSeries::new(
-                self.x.iter().copied().zip(p.z.iter().copied()),
+                p.x.iter().copied().zip(p.z.iter().copied()),
                 12,
                 6,
-                z_style,
+                colour(1).stroke_width(3),
             ))?;
-            chart.draw_series(self.x.iter().zip(p.z.iter()).map(|(&x, &z)| {
-                EmptyElement::at((x, z))
+            chart.draw_series(p.nodes.iter().map(|&i| {
+                EmptyElement::at((p.x[i], p.z[i]))
                     + Rectangle::new([(-6, -6), (6, 6)], colour(1).stroke_width(2))
             }))?;
         }

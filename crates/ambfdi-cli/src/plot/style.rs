@@ -131,7 +131,16 @@ where
         m.y_label_formatter(f);
     }
     m.draw()?;
+    frame(chart);
     Ok(())
+}
+
+/// Note a chart's plot area as a frame of the figure (for the layout checks).
+pub fn frame<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+    chart: &ChartContext<'_, DB, CT>,
+) {
+    let (x, y) = chart.plotting_area().get_pixel_range();
+    super::backend::note_frame(x, y);
 }
 
 /// Draw the series legend of a chart.
@@ -163,6 +172,8 @@ pub enum Mark {
     Triangle(RGBColor),
     /// A square outline.
     Square(RGBColor),
+    /// A circle outline.
+    Ring(RGBColor),
     /// A solid line of a width.
     Line(RGBColor, u32),
     /// A dashed line of a width.
@@ -197,6 +208,7 @@ fn draw_mark<DB: DrawingBackend>(
     match m {
         Mark::Dot(c) => area.draw(&Circle::new((x + 17, y), 5, c.filled()))?,
         Mark::Triangle(c) => area.draw(&TriangleMarker::new((x + 17, y), 7, c.filled()))?,
+        Mark::Ring(c) => area.draw(&Circle::new((x + 17, y), 7, c.stroke_width(2)))?,
         Mark::Square(c) => area.draw(&Rectangle::new(
             [(x + 12, y - 5), (x + 22, y + 5)],
             c.stroke_width(2),
@@ -228,31 +240,48 @@ fn draw_mark<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Height of a key strip (px).
+/// Height of a row of a key strip (px).
 pub const KEY_HEIGHT: i32 = 34;
 
-/// A figure's key: its marks and labels in one centred row at the top of `area` (outside every
-/// plot, so that it hides no data). Returns the area below it.
+/// A figure's key: its marks and labels in centred rows at the top of `area` (outside every
+/// plot, so that it hides no data), as many rows as the width needs. Returns the area below it.
 pub fn key<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[(Mark, String)],
 ) -> Result<DrawingArea<DB, Shift>, PlotError> {
-    let (strip, rest) = area.split_vertically(KEY_HEIGHT);
     let style = text_at(LEGEND, HPos::Left, VPos::Center);
     let mut widths = Vec::new();
     for (_, label) in items {
-        widths.push(strip.estimate_text_size(label, &style)?.0 as i32);
+        widths.push(area.estimate_text_size(label, &style)?.0 as i32);
     }
     let gap = 30;
-    let total: i32 =
-        widths.iter().map(|w| 34 + 8 + w).sum::<i32>() + gap * (items.len() as i32 - 1).max(0);
-    let w = strip.dim_in_pixel().0 as i32;
-    let mut x = ((w - total) / 2).max(4);
-    let y = KEY_HEIGHT / 2;
-    for ((m, label), tw) in items.iter().zip(widths) {
-        draw_mark(&strip, *m, x, y)?;
-        strip.draw(&Text::new(label.clone(), (x + 42, y), style.clone()))?;
-        x += 34 + 8 + tw + gap;
+    let w = area.dim_in_pixel().0 as i32;
+    // Greedy rows: items in order while they fit.
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut used = 0;
+    for (i, tw) in widths.iter().enumerate() {
+        let need = 34 + 8 + tw + if used > 0 { gap } else { 0 };
+        if used > 0 && used + need > w - 16 {
+            rows.push(Vec::new());
+            used = 0;
+        }
+        used += 34 + 8 + tw + if used > 0 { gap } else { 0 };
+        if let Some(r) = rows.last_mut() {
+            r.push(i);
+        }
+    }
+    let (strip, rest) = area.split_vertically(KEY_HEIGHT * rows.len() as i32);
+    for (r, row) in rows.iter().enumerate() {
+        let total: i32 = row.iter().map(|&i| 34 + 8 + widths[i]).sum::<i32>()
+            + gap * (row.len() as i32 - 1).max(0);
+        let mut x = ((w - total) / 2).max(4);
+        let y = KEY_HEIGHT * r as i32 + KEY_HEIGHT / 2;
+        for &i in row {
+            let (m, label) = &items[i];
+            draw_mark(&strip, *m, x, y)?;
+            strip.draw(&Text::new(label.clone(), (x + 42, y), style.clone()))?;
+            x += 34 + 8 + widths[i] + gap;
+        }
     }
     Ok(rest)
 }

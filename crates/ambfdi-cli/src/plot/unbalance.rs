@@ -10,10 +10,49 @@ use super::style::{
 use super::{Figure, PlotError};
 use ambfdi::analysis::UnbalanceSweep;
 
-/// Axis label: amplitude.
-pub const AMPLITUDE_LABEL: &str = "Amplitude (\u{b5}m)";
+/// Axis label: amplitude, 0-peak.
+pub const AMPLITUDE_LABEL: &str = "Amplitude (\u{b5}m 0-pk)";
+/// Axis label: amplitude, peak-to-peak.
+pub const AMPLITUDE_PK_PK_LABEL: &str = "Amplitude (\u{b5}m pk-pk)";
 /// Axis label: phase.
 pub const PHASE_LABEL: &str = "Phase (degrees)";
+
+/// How a vibration amplitude is given: 0-peak (the amplitude of the sinusoid) or peak-to-peak
+/// (twice it, as a proximity probe's pk-pk reading).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Amplitude {
+    /// 0-peak.
+    #[default]
+    ZeroPeak,
+    /// Peak-to-peak.
+    PeakPeak,
+}
+
+impl Amplitude {
+    /// The factor from 0-peak.
+    pub fn factor(self) -> f64 {
+        match self {
+            Amplitude::ZeroPeak => 1.0,
+            Amplitude::PeakPeak => 2.0,
+        }
+    }
+
+    /// `0-pk` or `pk-pk`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Amplitude::ZeroPeak => "0-pk",
+            Amplitude::PeakPeak => "pk-pk",
+        }
+    }
+
+    /// The amplitude axis label in um.
+    pub fn label(self) -> &'static str {
+        match self {
+            Amplitude::ZeroPeak => AMPLITUDE_LABEL,
+            Amplitude::PeakPeak => AMPLITUDE_PK_PK_LABEL,
+        }
+    }
+}
 /// Axis label: speed.
 pub const SPEED_LABEL: &str = "Speed (rpm)";
 
@@ -27,6 +66,7 @@ struct Curve {
 }
 
 struct UnbalanceDraw {
+    amplitude: Amplitude,
     speeds: Vec<f64>,
     curves: Vec<Curve>,
     operating_rpm: f64,
@@ -34,12 +74,16 @@ struct UnbalanceDraw {
     phase_range: (f64, f64),
 }
 
-/// The unbalance response of a sweep whose states are displacements (m), shown in um
-/// (`unbalance.svg`, `unbalance.png`). Curves of one node share a colour; z is dashed.
+/// The unbalance response of a sweep whose states are displacements (m), shown in um 0-pk or
+/// pk-pk (`unbalance.svg`, `unbalance.png`). Curves of one node share a colour; z is dashed.
 ///
 /// # Errors
 /// [`PlotError::Data`] for an empty sweep or one without a positive amplitude.
-pub fn unbalance_figure(s: &UnbalanceSweep, operating_rpm: f64) -> Result<Figure, PlotError> {
+pub fn unbalance_figure(
+    s: &UnbalanceSweep,
+    operating_rpm: f64,
+    amplitude: Amplitude,
+) -> Result<Figure, PlotError> {
     if s.speeds_rpm.is_empty() || s.labels.is_empty() {
         return Err(PlotError::Data("unbalance response: empty sweep".into()));
     }
@@ -63,7 +107,11 @@ pub fn unbalance_figure(s: &UnbalanceSweep, operating_rpm: f64) -> Result<Figure
             colour: c,
             width,
             dashed: label.starts_with('z'),
-            amplitude_um: s.amplitude.iter().map(|r| r[j] * 1e6).collect(),
+            amplitude_um: s
+                .amplitude
+                .iter()
+                .map(|r| r[j] * 1e6 * amplitude.factor())
+                .collect(),
             phase_deg: unwrap_degrees(&s.phase_deg.iter().map(|r| r[j]).collect::<Vec<_>>()),
         });
     }
@@ -99,6 +147,7 @@ pub fn unbalance_figure(s: &UnbalanceSweep, operating_rpm: f64) -> Result<Figure
         (-180.0, 180.0)
     };
     let d = UnbalanceDraw {
+        amplitude,
         speeds: s.speeds_rpm.clone(),
         curves,
         operating_rpm,
@@ -108,7 +157,7 @@ pub fn unbalance_figure(s: &UnbalanceSweep, operating_rpm: f64) -> Result<Figure
     render(
         "unbalance",
         "Unbalance response at the bearings",
-        &[SPEED_LABEL, AMPLITUDE_LABEL, PHASE_LABEL],
+        &[SPEED_LABEL, amplitude.label(), PHASE_LABEL],
         &d,
     )
 }
@@ -156,12 +205,13 @@ impl Draw for UnbalanceDraw {
             .min(0.0);
         let x1 = self.speeds.iter().copied().fold(0.0, f64::max).max(1.0);
         let (a0, a1) = self.amp_range;
-        let mut amp = builder(&top, Some("Amplitude of the displacement"), 84)
-            .build_cartesian_2d(x0..x1, (a0..a1).log_scale())?;
+        let caption = format!("Amplitude of the displacement ({})", self.amplitude.name());
+        let mut amp =
+            builder(&top, Some(&caption), 84).build_cartesian_2d(x0..x1, (a0..a1).log_scale())?;
         mesh(
             &mut amp,
             SPEED_LABEL,
-            AMPLITUDE_LABEL,
+            self.amplitude.label(),
             Some(&|v: &f64| number(*v)),
             Some(&|v: &f64| log_tick(*v)),
         )?;
@@ -189,7 +239,7 @@ impl Draw for UnbalanceDraw {
         let (p0, p1) = self.phase_range;
         let mut ph = builder(
             &bottom,
-            Some("Phase of the displacement against the unbalance force (unwrapped)"),
+            Some("Phase against the unbalance force at phase 0 (+y at t = 0), unwrapped"),
             84,
         )
         .build_cartesian_2d(x0..x1, p0..p1)?;

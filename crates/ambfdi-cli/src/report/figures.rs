@@ -1,16 +1,15 @@
 //! The data behind the report's figures, computed from the rig, the detector and the study with
 //! the numerical modules, and the figures drawn from it.
 
-use std::collections::BTreeMap;
-
 use crate::plot::{
-    BearingChannels, CampbellOptions, Figure, MsdCase, MsdPanel, PlotError, Trace, campbell_figure,
-    mode_shapes_figure, msd_bars_figure, orbits_figure, signals_figure, signature_figure,
-    unbalance_figure,
+    BearingChannels, CampbellOptions, Figure, ModeCurve, MsdCase, MsdPanel, PlotError, Trace,
+    active_signature_figure, campbell_figure, mode_shapes_figure, msd_bars_figure, orbits_figure,
+    signals_figure, signature_figure, unbalance_figure,
 };
 use ambfdi::analysis::{
-    CampbellResult, ModalResult, ModalSettings, UnbalanceSweep, campbell, modal_analysis,
-    unbalance_sweep,
+    CampbellResult, Crossing, ModalResult, ModalSettings, Mode, ModeTrack, ModelSpectrum,
+    SeparationMargin, ShapeKind, UnbalanceSweep, Whirl, campbell, crossings, modal_analysis,
+    model_spectrum, separation_margin, shape_kind, track_modes, unbalance_sweep,
 };
 use ambfdi::bearing::Bearing;
 use ambfdi::diagnosis::Detector;
@@ -27,6 +26,22 @@ use super::{ReportError, ReportSettings};
 pub struct ModelData {
     /// The Campbell diagram over 0 - `campbell_max_factor` x the operating speed.
     pub campbell: CampbellResult,
+    /// Its rotor modes followed across speeds.
+    pub tracks: Vec<ModeTrack>,
+    /// The tracks' crossings with 1x and 2x, by speed.
+    pub crossings: Vec<Crossing>,
+    /// The separation margin of each crossing from the operating band.
+    pub margins: Vec<SeparationMargin>,
+    /// The operating band (rpm): the detector's speed band.
+    pub band_rpm: [f64; 2],
+    /// The shape kind of each mode of `modal` (in its order), when it has a shape.
+    pub shape_kinds: Vec<Option<ShapeKind>>,
+    /// The shown modes' shapes along the shaft (the FE field between the nodes).
+    pub curves: Vec<ModeCurve>,
+    /// The healthy model's spectrum at the bearing channels, on the record spectra's bins.
+    pub spectrum: ModelSpectrum,
+    /// The spectra's segment (samples) and rate (Hz).
+    pub spectrum_segment: (usize, f64),
     /// Modal analysis at the operating speed, with shapes.
     pub modal: ModalResult,
     /// Unbalance response at the bearing axes.
@@ -166,8 +181,27 @@ pub fn model_data(
     let n = settings.campbell_speeds;
     let speeds: Vec<f64> = (0..n).map(|i| top * i as f64 / (n - 1) as f64).collect();
     let campbell = campbell(rig, &speeds, false)?;
+    let options = CampbellOptions {
+        operating_rpm: op,
+        band_rpm: Some(detector.speed_band()),
+        max_frequency_hz: settings.max_frequency_hz,
+        ..CampbellOptions::default()
+    };
+    let tracks = track_modes(&campbell, &|m| options.shows(m));
+    let crossings = crossings(&tracks, &[1.0, 2.0]);
+    let band_rpm = detector.speed_band();
+    let margins = crossings
+        .iter()
+        .map(|c| separation_margin(c, band_rpm))
+        .collect();
     let cl = rig.closed_loop()?;
     let modal = modal_analysis(&cl, &ModalSettings { shapes: true })?;
+    let shape_kinds = modal
+        .modes
+        .iter()
+        .map(|m| m.shape.as_ref().map(|s| shape_kind(&rig.rotor, s)))
+        .collect();
+    let curves = mode_curves(rig, &modal, &options, settings.modes);
     let bearings = bearing_channels(rig);
     let labels: Vec<String> = bearings
         .iter()
@@ -177,6 +211,21 @@ pub fn model_data(
     let sweep_speeds: Vec<f64> = (1..=m).map(|i| top * i as f64 / m as f64).collect();
     let sweep = unbalance_sweep(rig, &labels, &sweep_speeds)?;
     let rate = detector.calibration.rate_hz;
+    let segment = ((settings.spectrum_segment_s * rate).round() as usize).max(8);
+    let bins: Vec<f64> = (1..=segment / 2)
+        .map(|k| k as f64 * rate / segment as f64)
+        .take_while(|f| *f <= settings.spectrum_max_hz)
+        .collect();
+    let signals: Vec<_> = detector
+        .active
+        .as_ref()
+        .map(|a| a.design.signals.clone())
+        .unwrap_or_default();
+    let mut excited = rig.clone();
+    if let Some(p) = settings.noise_percent {
+        excited.excitation.noise = excited.excitation.noise.at_level(p);
+    }
+    let spectrum = model_spectrum(&cl, &excited.excitation, &signals, &labels, &bins)?;
     let mut traces = vec![simulate_trace(
         rig,
         "healthy model",
@@ -210,22 +259,85 @@ pub fn model_data(
     }
     Ok(ModelData {
         campbell,
+        tracks,
+        crossings,
+        margins,
+        band_rpm,
+        shape_kinds,
+        curves,
+        spectrum,
+        spectrum_segment: (segment, rate),
         modal,
         sweep,
         bearings,
         traces,
         demo_fault,
-        options: CampbellOptions {
-            operating_rpm: op,
-            max_frequency_hz: settings.max_frequency_hz,
-            ..CampbellOptions::default()
-        },
+        options,
     })
+}
+
+/// The mode shapes drawn: the first `count` shown modes with shapes, each along the shaft through
+/// the elements' Hermite shape functions (20 points per element).
+fn mode_curves(
+    rig: &Rig,
+    modal: &ModalResult,
+    options: &CampbellOptions,
+    count: usize,
+) -> Vec<ModeCurve> {
+    let per = 20;
+    let line = |u: &[[f64; 2]], s: &[[f64; 2]], part: usize| -> Option<Vec<[f64; 2]>> {
+        let u: Vec<f64> = u.iter().map(|c| c[part]).collect();
+        let s: Vec<f64> = s.iter().map(|c| c[part]).collect();
+        rig.rotor.deflection_line(&u, &s, per)
+    };
+    let complex = |u: &[[f64; 2]], s: &[[f64; 2]]| -> Option<(Vec<f64>, Vec<[f64; 2]>)> {
+        let (re, im) = (line(u, s, 0)?, line(u, s, 1)?);
+        Some((
+            re.iter().map(|p| p[0]).collect(),
+            re.iter()
+                .zip(im.iter())
+                .map(|(a, b)| [a[1], b[1]])
+                .collect(),
+        ))
+    };
+    // Numbered as in the modal table: every rotor mode, overdamped ones included.
+    let shown: Vec<(usize, &Mode)> = modal
+        .modes
+        .iter()
+        .filter(|m| options.is_rotor_mode(m))
+        .enumerate()
+        .filter(|(_, m)| options.shows(m))
+        .collect();
+    shown
+        .into_iter()
+        .filter_map(|(i, m)| {
+            let s = m.shape.as_ref()?;
+            let (x, y) = complex(&s.y, &s.phi)?;
+            let (_, z) = complex(&s.z, &s.theta)?;
+            Some(ModeCurve {
+                caption: format!(
+                    "mode {}: {} Hz, {}",
+                    i + 1,
+                    crate::plot::style::number(m.damped_frequency_hz),
+                    match m.whirl {
+                        Whirl::Forward => "forward",
+                        Whirl::Backward => "backward",
+                    }
+                ),
+                forward: m.whirl == Whirl::Forward,
+                nodes: (0..rig.rotor.n_nodes()).map(|n| n * per).collect(),
+                x,
+                y,
+                z,
+            })
+        })
+        .take(count)
+        .collect()
 }
 
 /// Keep a figure, or note why there is nothing to draw ([`PlotError::Data`]); other failures
 /// are errors.
-fn keep(
+pub(super) fn keep(
     figure: Result<Figure, PlotError>,
     out: &mut Vec<Figure>,
     notes: &mut Vec<String>,
@@ -249,8 +361,14 @@ pub fn model_figures(
     settings: &ReportSettings,
 ) -> Result<(Vec<Figure>, Vec<String>), ReportError> {
     let (mut out, mut notes) = (Vec::new(), Vec::new());
+    let max_rpm = data
+        .campbell
+        .points
+        .iter()
+        .map(|p| p.speed_rpm)
+        .fold(0.0, f64::max);
     keep(
-        campbell_figure(&data.campbell, &data.options),
+        campbell_figure(&data.tracks, &data.crossings, max_rpm, &data.options),
         &mut out,
         &mut notes,
     )?;
@@ -260,21 +378,13 @@ pub fn model_figures(
         .iter()
         .filter_map(|b| x.get(b.node()).copied())
         .collect();
-    let shown: Vec<_> = data
-        .modal
-        .modes
-        .iter()
-        .filter(|m| data.options.shows(m))
-        .take(settings.modes)
-        .cloned()
-        .collect();
     keep(
-        mode_shapes_figure(&x, &bx, &shown, rig.speed_rpm()),
+        mode_shapes_figure(&data.curves, &bx, rig.speed_rpm()),
         &mut out,
         &mut notes,
     )?;
     keep(
-        unbalance_figure(&data.sweep, rig.speed_rpm()),
+        unbalance_figure(&data.sweep, rig.speed_rpm(), settings.amplitude),
         &mut out,
         &mut notes,
     )?;
@@ -307,19 +417,24 @@ pub fn network_names(d: &Detector) -> Vec<String> {
     v
 }
 
-/// The signature heat map of a detector.
+/// The signature heat map of a detector, and beside it its active signature table when it has
+/// test signals.
 ///
 /// # Errors
 /// A plotting failure.
 pub fn signature_figures(d: &Detector) -> Result<Vec<Figure>, ReportError> {
-    if d.signatures.is_empty() {
-        return Ok(Vec::new());
+    let mut out = Vec::new();
+    if !d.signatures.is_empty() && !d.networks.is_empty() {
+        out.push(signature_figure(
+            &d.signatures,
+            &network_names(d),
+            &d.calibration.thresholds,
+        )?);
     }
-    Ok(vec![signature_figure(
-        &d.signatures,
-        &network_names(d),
-        &d.calibration.thresholds,
-    )?])
+    if let Some(a) = d.active.as_ref().filter(|a| !a.signatures.is_empty()) {
+        out.push(active_signature_figure(&a.signatures)?);
+    }
+    Ok(out)
 }
 
 /// The label of a study row under its bars: the noise for Table 3, the faults without the kind
@@ -386,41 +501,7 @@ pub fn study_figures(s: &StudyResult) -> Result<Vec<Figure>, ReportError> {
         &panels,
         &nets,
         &th,
-    )?])
-}
-
-/// The MSD of one record for every network of the detector, against the thresholds.
-///
-/// # Errors
-/// A plotting failure.
-pub fn record_figures(
-    name: &str,
-    msd: &BTreeMap<String, f64>,
-    thresholds: &BTreeMap<String, f64>,
-    d: &Detector,
-) -> Result<Vec<Figure>, ReportError> {
-    let nets = network_names(d);
-    let th: Vec<f64> = nets
-        .iter()
-        .map(|n| thresholds.get(n).copied().unwrap_or(f64::NAN))
-        .collect();
-    let panels = vec![MsdPanel {
-        title: format!("record {name}"),
-        cases: vec![MsdCase {
-            label: name.to_string(),
-            ours: nets
-                .iter()
-                .map(|n| msd.get(n).copied().unwrap_or(f64::NAN))
-                .collect(),
-            paper: None,
-        }],
-    }];
-    Ok(vec![msd_bars_figure(
-        "record_msd",
-        "MSD of every network for the record, against its threshold",
-        &panels,
-        &nets,
-        &th,
+        false,
     )?])
 }
 

@@ -1,5 +1,6 @@
-//! The HTML writer of the report: escaping, numbers, the page's CSS, headings, paragraphs, tables
-//! and figures (every tag closed, text escaped, no script, no external URL).
+//! The HTML writer of the report: escaping, numbers, the page's CSS (screen and print), headings,
+//! paragraphs, tables and figures (every tag closed, text escaped, no script, no external URL):
+//! each figure's SVG inline and its PNG as a data URI, so that the page alone is the report.
 
 use std::fmt::Write;
 
@@ -68,12 +69,31 @@ td.hit { background: #fbe3e1; font-weight: bold; }
 code { font-family: 'DejaVu Sans Mono', monospace; font-size: 13px; }
 td.nowrap { white-space: nowrap; }
 figure { margin: 16px 0 26px 0; }
-figure img { width: 100%; max-width: 1200px; height: auto; border: 1px solid #ddd; }
+figure svg { display: block; width: 100%; max-width: 1200px; height: auto; border: 1px solid #ddd; }
 figcaption { font-size: 14px; color: #333; margin-top: 4px; max-width: 1200px; }
 nav ul { columns: 2; }
 p.meta { color: #444; }
 .ok { color: #1a7f37; font-weight: bold; }
 .bad { color: #b42318; font-weight: bold; }
+section.verdict { border: 3px solid #888; border-radius: 6px; padding: 2px 18px 8px 18px; margin: 14px 0 20px 0; }
+section.verdict h2 { margin-top: 12px; border-bottom: none; }
+section.alarm { border-color: #b42318; background: #fff6f5; }
+section.healthy { border-color: #1a7f37; background: #f4fbf5; }
+section.noverdict { border-color: #b7791f; background: #fffaf0; }
+p.headline { font-size: 19px; font-weight: bold; }
+ol.todo li { margin-bottom: 4px; }
+p.caveat { font-size: 14px; color: #5a4500; background: #fff8e1; padding: 4px 8px; border-left: 4px solid #e0b000; }
+@media print {
+  @page { size: A4; margin: 14mm 12mm; }
+  body { max-width: none; padding: 0; font-size: 10.5pt; color: #000; }
+  nav, .files { display: none; }
+  h2 { break-after: avoid; page-break-after: avoid; margin-top: 18px; }
+  h3 { break-after: avoid; page-break-after: avoid; }
+  figure, table, section.verdict { break-inside: avoid; page-break-inside: avoid; }
+  figure svg { max-width: 100%; border: none; }
+  section.verdict { background: none; }
+  a { color: #000; text-decoration: none; }
+}
 ";
 
 /// A page under construction.
@@ -137,20 +157,65 @@ impl Page {
 
     pub(super) fn figure(&mut self, f: &Figure, caption: &str) {
         self.figure_no += 1;
+        let frames: Vec<String> = f
+            .frames
+            .iter()
+            .map(|r| format!("{},{},{},{}", r[0], r[1], r[2], r[3]))
+            .collect();
         let _ = writeln!(
             self.o,
-            "<figure id=\"fig-{name}\">\n<img src=\"{svg}\" alt=\"{alt}\" width=\"{w}\" height=\"{h}\"/>\n<figcaption><b>Figure {n}. {title}.</b> {cap} Files: <a href=\"{svg}\">{svg}</a>, <a href=\"{png}\">{png}</a>.</figcaption>\n</figure>",
+            "<figure id=\"fig-{name}\" data-frames=\"{frames}\" data-axes=\"{axes}\">",
             name = escape(&f.name),
-            svg = escape(&f.svg_file()),
-            png = escape(&f.png_file()),
-            alt = escape(&f.title),
-            w = f.width,
-            h = f.height,
+            frames = frames.join(";"),
+            axes = escape(&f.axis_labels.join("|")),
+        );
+        self.o.push_str(&inline_svg(&f.svg, &f.title));
+        let _ = writeln!(
+            self.o,
+            "<figcaption><b>Figure {n}. {title}.</b> {cap} <span class=\"files\">PNG: <a download=\"{png}\" href=\"data:image/png;base64,{data}\">{png}</a> (also beside this page with {svg}).</span></figcaption>\n</figure>",
             n = self.figure_no,
             title = escape(&f.title),
             cap = escape(caption),
+            png = escape(&f.png_file()),
+            svg = escape(&f.svg_file()),
+            data = base64(&f.png),
         );
     }
+}
+
+/// A figure's SVG for inlining: its root given a role and a title for screen readers.
+fn inline_svg(svg: &str, title: &str) -> String {
+    let body = svg.trim();
+    match body.find('>') {
+        Some(end) if body.starts_with("<svg") => {
+            let mut o = String::with_capacity(body.len() + 64);
+            o.push_str(&body[..end]);
+            o.push_str(" role=\"img\">");
+            o.push_str(&format!("<title>{}</title>", escape(title)));
+            o.push_str(&body[end + 1..]);
+            o.push('\n');
+            o
+        }
+        _ => format!("{body}\n"),
+    }
+}
+
+/// Standard base64 (RFC 4648, with padding).
+pub(super) fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut o = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for c in bytes.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let v = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for (i, shift) in [18, 12, 6, 0].into_iter().enumerate() {
+            if i <= c.len() {
+                o.push(A[(v >> shift & 63) as usize] as char);
+            } else {
+                o.push('=');
+            }
+        }
+    }
+    o
 }
 
 /// A table cell.
@@ -202,5 +267,9 @@ mod tests {
         assert_eq!(num(3000.0, 5), "3000");
         assert_eq!(num(-28.08497, 4), "-28.08");
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+        assert_eq!(base64(b"Man"), "TWFu");
+        assert_eq!(base64(b"Ma"), "TWE=");
+        assert_eq!(base64(b"M"), "TQ==");
+        assert_eq!(base64(b""), "");
     }
 }

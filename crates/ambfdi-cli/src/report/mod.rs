@@ -1,24 +1,32 @@
-//! Reports: the study's tables as Markdown, and the report an engineer looks at: a self-contained
-//! HTML page with the rig, its stability and modes, the detector, the study and the diagnoses,
-//! and its figures as SVG and PNG files beside it. A layer on top of the numerical modules.
+//! Reports: the study's tables as Markdown, and the report an engineer looks at and files with a
+//! maintenance ticket: one self-contained HTML page (figures inline as SVG, PNG copies as data
+//! URIs, a print stylesheet) that opens with a record's verdict, what to do and the evidence
+//! (spectra, trends), then the rig, its stability and modes, the detector and the study; the
+//! figures are also written beside it as SVG and PNG files. A layer on top of the numerical
+//! modules: the physics it shows comes from the library.
 
+mod advice;
+mod evidence;
 mod figures;
 mod html;
 mod index;
 pub mod markdown;
+mod record;
 mod sections;
 
 use std::path::{Path, PathBuf};
 
+pub use advice::{advice, headline};
+pub use evidence::{RecordEvidence, per_window_json, record_figures};
 pub use figures::{
     ModelData, bearing_channels, default_demo_fault, model_data, model_figures, network_names,
-    record_figures, signature_figures, study_figures, trace_from_sink,
+    signature_figures, study_figures, trace_from_sink,
 };
 pub use html::{escape, num};
 pub use index::page;
 pub use markdown::{study_markdown, study_table_text};
 
-use crate::plot::{Figure, PlotError, Trace};
+use crate::plot::{Amplitude, Figure, PlotError, Trace};
 use ambfdi::analysis::AnalysisError;
 use ambfdi::closed_loop::ClosedLoopError;
 use ambfdi::diagnosis::{Detector, Diagnosis};
@@ -59,7 +67,7 @@ pub enum ReportError {
 /// | name | default | unit | range |
 /// |---|---|---|---|
 /// | `seed` | 1 | - | any (the short simulations) |
-/// | `campbell_speeds` | 25 | - | 2..=400 |
+/// | `campbell_speeds` | 49 | - | 2..=400 |
 /// | `campbell_max_factor` | 1.2 | x operating speed | > 0 |
 /// | `max_frequency_hz` | 1000 | Hz | > 0 |
 /// | `sweep_speeds` | 120 | - | 2..=2000 |
@@ -68,6 +76,9 @@ pub enum ReportError {
 /// | `noise_percent` | the rig's | % | >= 0 |
 /// | `demo_fault` | sensor gain of the first z axis at 16/19 | - | faults of the rig |
 /// | `view` | true | - | true, sensor |
+/// | `amplitude` | 0-pk | - | 0-pk, pk-pk (vibration amplitudes) |
+/// | `spectrum_max_hz` | 500 | Hz | > 0 |
+/// | `spectrum_segment_s` | 0.8 | s | > 0 (Welch segments, half overlapping) |
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReportSettings {
     /// Seed of the short simulations of the signal figures.
@@ -91,13 +102,19 @@ pub struct ReportSettings {
     pub demo_fault: Option<Vec<Fault>>,
     /// Measurement view of the simulated displacements.
     pub view: View,
+    /// Vibration amplitudes 0-peak or peak-to-peak.
+    pub amplitude: Amplitude,
+    /// Top of the spectra's frequency axis (Hz).
+    pub spectrum_max_hz: f64,
+    /// Length of a segment of the averaged spectra (s).
+    pub spectrum_segment_s: f64,
 }
 
 impl Default for ReportSettings {
     fn default() -> Self {
         ReportSettings {
             seed: 1,
-            campbell_speeds: 25,
+            campbell_speeds: 49,
             campbell_max_factor: 1.2,
             max_frequency_hz: 1000.0,
             sweep_speeds: 120,
@@ -106,6 +123,9 @@ impl Default for ReportSettings {
             noise_percent: None,
             demo_fault: None,
             view: View::True,
+            amplitude: Amplitude::ZeroPeak,
+            spectrum_max_hz: 500.0,
+            spectrum_segment_s: 0.8,
         }
     }
 }
@@ -153,6 +173,14 @@ impl ReportSettings {
                 self.signal_seconds
             ));
         }
+        for (name, v) in [
+            ("spectrum_max_hz", self.spectrum_max_hz),
+            ("spectrum_segment_s", self.spectrum_segment_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("report: {name} = {v} must be positive"));
+            }
+        }
         if let Some(p) = self.noise_percent.filter(|p| !(p.is_finite() && *p >= 0.0)) {
             return bad(format!("report: noise = {p} % must be >= 0"));
         }
@@ -171,6 +199,8 @@ pub struct RecordSection {
     pub trace: Option<Trace>,
     /// A remark for the page (e.g. why the signals are not shown).
     pub note: Option<String>,
+    /// The evidence window by window and the record's spectra.
+    pub evidence: RecordEvidence,
 }
 
 /// What a report is made of.
@@ -197,11 +227,12 @@ pub struct ReportInput<'a> {
 pub struct Report {
     /// `index.html`.
     pub html: String,
-    /// The figures, each written as `name.svg` and `name.png`.
+    /// The figures (inline in the page, and each written as `name.svg` and `name.png`).
     pub figures: Vec<Figure>,
     /// The model data behind the figures.
     pub model: ModelData,
-    /// The record's diagnosis as JSON (the same document as `detect --json`), when there is one.
+    /// The record's diagnosis as JSON (the document of `detect --json`, with the per-window
+    /// values under `per_window`), when there is one.
     pub diagnosis_json: Option<String>,
 }
 
@@ -235,38 +266,32 @@ pub fn build_report(input: &ReportInput, progress: &dyn Fn(&str)) -> Result<Repo
         input.record.as_ref().and_then(|r| r.trace.as_ref()),
     )?;
     progress("figures");
-    let (mut figures, notes) = model_figures(input.rig, &model, &input.settings)?;
+    let (mut figures, mut notes) = model_figures(input.rig, &model, &input.settings)?;
     figures.extend(signature_figures(input.detector)?);
     if let Some(s) = input.study {
         figures.extend(study_figures(s)?);
     }
-    if let Some((r, p)) = input
-        .record
-        .as_ref()
-        .and_then(|r| r.diagnosis.passive.as_ref().map(|p| (r, p)))
-    {
-        figures.extend(record_figures(
-            &r.name,
-            &p.msd,
-            &p.thresholds,
-            input.detector,
-        )?);
-    }
+    let (record_figs, record_notes) = record_figures(input, &model)?;
+    figures.extend(record_figs);
+    notes.extend(record_notes);
     progress("page");
     let html = page(input, &model, &figures, &notes);
     Ok(Report {
         html,
         figures,
         model,
-        diagnosis_json: input
-            .record
-            .as_ref()
-            .map(|r| json_text(&diagnosis_json(&r.diagnosis))),
+        diagnosis_json: input.record.as_ref().map(|r| {
+            let mut v = diagnosis_json(&r.diagnosis);
+            if let Some(o) = v.as_object_mut() {
+                o.insert("per_window".into(), per_window_json(r));
+            }
+            json_text(&v)
+        }),
     })
 }
 
-/// Write a report into `dir` (created if needed): every figure as SVG and PNG, then
-/// `index.html`, each file atomically. An earlier `index.html` is removed first, so that a failure
+/// Write a report into `dir` (created if needed): every figure as SVG and PNG (copies of what the
+/// page holds inline), `diagnosis.json`, then `index.html`, each file atomically. An earlier `index.html` is removed first, so that a failure
 /// leaves no page pointing at a mixture of old and new figures. Returns the files written.
 ///
 /// # Errors

@@ -1,5 +1,5 @@
-//! The sections of the report page: the rig, stability and modes, signals, the detector, the
-//! study and a record's diagnosis.
+//! The sections of the report page about the model: the rig, stability and modes (with the
+//! critical speeds and their margins), signals, the detector and the study.
 
 use std::fmt::Write;
 
@@ -10,10 +10,11 @@ use ambfdi::diagnosis::Detector;
 use ambfdi::rig::Rig;
 use ambfdi::study::{CaseResult, StudyResult, paper};
 
+use super::ReportInput;
 use super::figures::ModelData;
 use super::html::{Cell, Page, code, escape, find, n, num, t};
 use super::markdown::{row_label, status, title as table_title};
-use super::{RecordSection, ReportInput};
+use super::record::caveats;
 
 pub(super) fn rig_section(pg: &mut Page, input: &ReportInput) {
     let r = input.rig;
@@ -261,29 +262,71 @@ pub(super) fn modes_section(pg: &mut Page, input: &ReportInput, data: &ModelData
         );
     }
     pg.raw("</p>\n");
-    let shown: Vec<_> = m.modes.iter().filter(|md| data.options.shows(md)).collect();
-    pg.p(&format!(
-        "Rotor modes at {} rpm ({} of {} oscillatory modes; controller modes, with less than {} % of the eigenvector in the rotor's states, overdamped modes and modes above {} Hz are left out):",
-        num(m.speed_rpm, 5),
-        shown.len(),
-        m.modes.len(),
-        num(100.0 * data.options.min_mechanical_fraction, 2),
-        num(data.options.max_frequency_hz, 4)
-    ));
-    let rows: Vec<Vec<Cell>> = shown
+    modal_table(pg, data);
+    if let Some(f) = find(figs, "campbell") {
+        pg.figure(f, &format!(
+            "Damped frequencies Im(\u{3bb})/2\u{3c0} of the closed loop's oscillating rotor modes at {} speeds from 0 to {} rpm, each mode followed across speeds by eigenvalue continuity (forward whirl solid, backward dashed), the 1x and 2x lines, their crossings (circles, numbered as in the table below), the operating band (the detector's {}-{} rpm, shaded) and the operating speed. The right panel zooms on the crossings; the lower panel gives each mode's logarithmic decrement on a log scale, with API 617's minimum of 0.1 dashed.",
+            data.campbell.points.len(),
+            num(data.campbell.points.last().map(|p| p.speed_rpm).unwrap_or(0.0), 5),
+            num(data.band_rpm[0], 5),
+            num(data.band_rpm[1], 5)
+        ));
+    }
+    crossing_table(pg, data);
+    if let Some(f) = find(figs, "modes") {
+        pg.figure(f, "The y and z displacements along the shaft of the lowest oscillating rotor modes at the operating speed (numbered as in the modal table), drawn as the finite-element solution: each element's cubic Hermite shape functions through the nodal displacements and slopes (dots and squares mark the nodes). y at the instant the largest amplitude peaks, z a quarter period later for forward whirl (earlier for backward), on a common scale, so that a circular whirl shows y and z alike. Triangles mark the bearings.");
+    }
+    if let Some(f) = find(figs, "unbalance") {
+        pg.figure(f, &format!(
+            "Steady response to the rig's unbalance at the bearing axes against speed (the closed loop rebuilt at each of {} speeds): the displacement's amplitude ({}) and its phase, x(t) = A cos(\u{3a9}t + \u{3c6}), against the reference of the unbalance force of phase 0, which points along +y at t = 0 (a keyphasor at +y); \u{3c6} < 0 lags. The z force lags the y force by 90 degrees (forward rotation), so z reads about 90 degrees behind y. z dashed; the first bearing's curves wide and pale beneath the others (on a symmetric rotor they coincide).",
+            data.sweep.speeds_rpm.len(),
+            input.settings.amplitude.name()
+        ));
+    }
+}
+
+/// Every rotor mode at the operating speed, overdamped ones included.
+fn modal_table(pg: &mut Page, data: &ModelData) {
+    let m = &data.modal;
+    let o = &data.options;
+    let rotor: Vec<(usize, &ambfdi::analysis::Mode)> = m
+        .modes
         .iter()
         .enumerate()
-        .map(|(i, md)| {
+        .filter(|(_, md)| o.is_rotor_mode(md))
+        .collect();
+    pg.p(&format!(
+        "Rotor modes at {} rpm ({} of {} modes with an oscillating eigenvalue; controller modes, with less than {} % of the eigenvector in the rotor's states, and modes above {} Hz are left out; overdamped rotor modes are listed but not drawn):",
+        num(m.speed_rpm, 5),
+        rotor.len(),
+        m.modes.len(),
+        num(100.0 * o.min_mechanical_fraction, 2),
+        num(o.max_frequency_hz, 4)
+    ));
+    let rows: Vec<Vec<Cell>> = rotor
+        .iter()
+        .enumerate()
+        .map(|(i, (k, md))| {
+            let dec = md.log_decrement();
             vec![
                 t(format!("{}", i + 1)),
                 n(md.natural_frequency_hz, 5),
                 n(md.damped_frequency_hz, 5),
                 n(100.0 * md.damping_ratio, 3),
+                if dec.is_finite() { n(dec, 3) } else { t("-") },
                 t(match md.whirl {
                     Whirl::Forward => "forward",
                     Whirl::Backward => "backward",
                 }),
+                t(data
+                    .shape_kinds
+                    .get(*k)
+                    .copied()
+                    .flatten()
+                    .map(|s| s.to_string())
+                    .unwrap_or_else(|| "-".into())),
                 n(100.0 * md.mechanical_fraction, 3),
+                t(if !o.shows(md) { "overdamped" } else { "" }),
             ]
         })
         .collect();
@@ -293,28 +336,78 @@ pub(super) fn modes_section(pg: &mut Page, input: &ReportInput, data: &ModelData
             "natural frequency (Hz)",
             "damped frequency (Hz)",
             "damping ratio (%)",
+            "log decrement (-)",
             "whirl",
+            "shape",
             "rotor share (%)",
+            "",
         ],
         &rows,
     );
-    if let Some(f) = find(figs, "campbell") {
-        pg.figure(f, &format!(
-            "Damped natural frequencies Im(\u{3bb})/2\u{3c0} of the closed loop's rotor modes at {} speeds from 0 to {} rpm; forward whirl (circles) and backward whirl (triangles), the 1x line (speed/60) and the operating speed. The right panel zooms on the range where 1x meets the modes; the lower panel gives each mode's damping ratio.",
-            data.campbell.points.len(),
-            num(data.campbell.points.last().map(|p| p.speed_rpm).unwrap_or(0.0), 5)
-        ));
+}
+
+/// The crossings of the Campbell diagram and their separation margins from the operating band.
+fn crossing_table(pg: &mut Page, data: &ModelData) {
+    if data.margins.is_empty() {
+        pg.p("No tracked rotor mode crosses 1x or 2x in the speed range.");
+        return;
     }
-    if let Some(f) = find(figs, "modes") {
-        pg.figure(f, "The y and z displacements at the nodes of the lowest rotor modes at the operating speed, joined by straight lines between the nodes: y at the instant the largest nodal amplitude peaks, z a quarter period later for forward whirl (earlier for backward), on a common scale, so that a circular whirl shows y and z alike. Triangles mark the bearings.");
-    }
-    if let Some(f) = find(figs, "unbalance") {
-        pg.figure(f, &format!(
-            "Steady response to the rig's unbalance at the bearing axes against speed (the closed loop rebuilt at each of {} speeds): amplitude of the displacement and its phase against the unbalance force; z dashed, the first bearing's curves wide and pale beneath the others (on a symmetric rotor they coincide).",
-            data.sweep.speeds_rpm.len()
-        ));
-    }
-    let _ = input;
+    let rows: Vec<Vec<Cell>> = data
+        .margins
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let c = &s.crossing;
+            vec![
+                t(format!("{}", i + 1)),
+                t(format!("{}x", num(c.order, 2))),
+                t(match c.whirl {
+                    Whirl::Forward => "forward",
+                    Whirl::Backward => "backward",
+                }),
+                n(c.speed_rpm, 4),
+                n(c.frequency_hz, 4),
+                n(100.0 * c.damping_ratio, 3),
+                n(s.amplification_factor, 3),
+                if s.inside_band {
+                    t("inside")
+                } else {
+                    n(s.margin_percent, 3)
+                },
+                s.required_percent
+                    .map(|r| n(r, 3))
+                    .unwrap_or_else(|| t("none (AF < 2.5)")),
+                Cell {
+                    hit: !s.meets_requirement(),
+                    ..t(if s.meets_requirement() {
+                        "meets"
+                    } else {
+                        "short"
+                    })
+                },
+            ]
+        })
+        .collect();
+    pg.p(&format!(
+        "Critical speeds: where the tracked modes cross 1x and 2x, and their separation margin from the operating band {}-{} rpm (% of the nearer edge). Amplification factor AF = 1/(2\u{3b6}); API 617 asks no margin below AF 2.5 (critically damped), else 17 (1 - 1/(AF - 1.5)) % below the band and 10 + 17 (1 - 1/(AF - 1.5)) % (at most 26 %) above it. Only forward crossings of 1x are driven by unbalance; the others are listed for completeness.",
+        num(data.band_rpm[0], 5),
+        num(data.band_rpm[1], 5)
+    ));
+    pg.table(
+        &[
+            "no.",
+            "order",
+            "whirl",
+            "speed (rpm)",
+            "frequency (Hz)",
+            "damping ratio (%)",
+            "AF (-)",
+            "margin (%)",
+            "API 617 required (%)",
+            "",
+        ],
+        &rows,
+    );
 }
 
 pub(super) fn signals_section(
@@ -358,6 +451,9 @@ pub(super) fn signals_section(
             f,
             "z against y at each bearing, at equal scales on both axes and across the records of a bearing; the dot marks the first sample.",
         );
+    }
+    if input.record.is_none() {
+        super::record::spectra_figure(pg, input, figs);
     }
 }
 
@@ -458,6 +554,9 @@ pub(super) fn detector_section(pg: &mut Page, d: &Detector, figs: &[Figure]) {
     }
     if let Some(f) = find(figs, "signatures") {
         pg.figure(f, "For each candidate fault (kind and location at its test magnitude) and each network: the analytic MSD under the fault divided by the network's threshold, from the model (an infinitely long window). Above 1 (red, outlined) the network responds. Left: the true view (the rotor's displacements, as in the paper's study); right: the sensor view (displacements read through the sensors).");
+    }
+    if let Some(f) = find(figs, "active_signatures") {
+        pg.figure(f, "Beside the passive signatures, the test signals' (method.md section 11): for each candidate fault at an injected axis at its test magnitude (rows), what noise-free active diagnosis of one calibration window concludes (columns: a fault kind at an axis), green where it finds the fault and orange where it cannot tell another kind from it; left the true view, right the sensor view. Where a row has a single green cell the test signal isolates and sizes that fault.");
     }
 }
 
@@ -570,104 +669,48 @@ pub(super) fn study_section(pg: &mut Page, s: &StudyResult, figs: &[Figure]) {
     }
     pg.raw("</ul>\n");
     pg.el("h3", "Diagnosis of each case");
+    // The caveats every case shares are said once, above the list; each case keeps its own.
+    let rows: Vec<&CaseResult> = s.rows().collect();
+    let all: Vec<Vec<String>> = rows.iter().map(|r| caveats(&r.diagnosis)).collect();
+    let shared: Vec<String> = all
+        .first()
+        .map(|c| {
+            c.iter()
+                .filter(|x| all.iter().all(|o| o.contains(x)))
+                .cloned()
+                .collect()
+        })
+        .unwrap_or_default();
+    for c in &shared {
+        let _ = writeln!(
+            pg.o,
+            "<p class=\"caveat\">For every case below: {}</p>",
+            escape(c)
+        );
+    }
     pg.raw("<ul>\n");
-    for r in s.rows() {
+    for (r, own) in rows.iter().zip(&all) {
+        let mut words = vec![verdict_words(&r.diagnosis)];
+        words.extend(own.iter().filter(|c| !shared.contains(c)).cloned());
         let _ = writeln!(
             pg.o,
             "<li><code>{}</code> ({}): {}</li>",
             escape(&r.case),
             escape(&row_label(r)),
-            escape(&r.diagnosis.to_string())
+            escape(&words.join(" "))
         );
     }
     pg.raw("</ul>\n");
 }
 
-pub(super) fn record_section(pg: &mut Page, r: &RecordSection, figs: &[Figure]) {
-    let d = &r.diagnosis;
-    let rec = &d.record;
-    pg.h2("record", &format!("Diagnosis of the record {}", r.name));
-    pg.p(&format!(
-        "{} windows of {} s ({} samples left over), {} view, {} rpm.",
-        rec.windows,
-        num(rec.window_s, 3),
-        rec.leftover_samples,
-        rec.view.name(),
-        num(rec.speed_rpm, 5)
-    ));
-    let _ = writeln!(
-        pg.o,
-        "<p><b>Diagnosis ({}):</b> {}</p>",
-        d.status.name(),
-        escape(&d.to_string())
-    );
-    if let Some(p) = &d.passive {
-        let rows: Vec<Vec<Cell>> = p
-            .msd
-            .iter()
-            .map(|(nw, m)| {
-                let th = p.thresholds.get(nw).copied().unwrap_or(f64::NAN);
-                vec![
-                    t(nw.clone()),
-                    Cell {
-                        hit: *m > th,
-                        ..n(*m, 4)
-                    },
-                    n(th, 3),
-                    n(p.level.get(nw).copied().unwrap_or(f64::NAN), 3),
-                    t(if *m > th { "exceeded" } else { "" }),
-                ]
-            })
-            .collect();
-        pg.table(
-            &[
-                "network",
-                "MSD (%)",
-                "threshold (%)",
-                "level variant (%)",
-                "",
-            ],
-            &rows,
-        );
+/// A diagnosis's verdict and evidence in words, without its caveats (the library's prose of the
+/// same diagnosis with its blind spots, data problems and notes left out).
+fn verdict_words(d: &ambfdi::diagnosis::Diagnosis) -> String {
+    let mut bare = d.clone();
+    bare.blind_spots.clear();
+    bare.notes.clear();
+    if bare.status != ambfdi::diagnosis::Status::Unusable {
+        bare.data_problems.clear();
     }
-    if let Some(a) = &d.active {
-        pg.p(&a.to_string());
-        let rows: Vec<Vec<Cell>> = a
-            .axes
-            .iter()
-            .map(|x| {
-                vec![
-                    t(x.axis.label()),
-                    n(x.fit.ks.value, 5),
-                    n(x.fit.bias_current.value, 4),
-                    x.fit.kp.map(|k| n(k.value, 4)).unwrap_or_else(|| t("-")),
-                    t(if x.kinds.is_empty() {
-                        "healthy".to_string()
-                    } else {
-                        x.kinds
-                            .iter()
-                            .map(|k| k.name())
-                            .collect::<Vec<_>>()
-                            .join(" or ")
-                    }),
-                ]
-            })
-            .collect();
-        pg.table(
-            &[
-                "axis",
-                "sensor gain (V/m)",
-                "bias current (A)",
-                "amplifier gain (A/V)",
-                "test-signal finding",
-            ],
-            &rows,
-        );
-    }
-    if let Some(note) = &r.note {
-        pg.p(note);
-    }
-    if let Some(f) = find(figs, "record_msd") {
-        pg.figure(f, "MSD (%) of every network of the detector for the record, with each network's threshold (scaled to the window length) as a black mark, on a log scale.");
-    }
+    bare.to_string()
 }

@@ -7,6 +7,7 @@ mod covariance;
 mod harmonic;
 mod lowest;
 mod modal;
+mod shape;
 mod spectrum;
 mod test_signal_design;
 mod tracking;
@@ -22,6 +23,7 @@ pub use modal::{
     ModalResult, ModalSettings, Mode, ModeShape, Whirl, modal_analysis, modes_from_pairs,
     undamped_frequencies,
 };
+pub use shape::{ShapeKind, shape_kind};
 pub use spectrum::{LineSource, ModelSpectrum, SpectralLine, model_spectrum, noise_psd};
 pub use test_signal_design::{
     InjectionDesign, design_injection, injection_correlation, injection_lines, zoh_factor,

@@ -53,6 +53,12 @@ impl AveragedSpectra {
         (2.0 * self.power[channel][k]).sqrt()
     }
 
+    /// The 0-peak reading, in a bin of this spectrum, of a noise of one-sided PSD `psd`
+    /// (units^2 / Hz): `sqrt(2 psd ENBW)`, so that a model's PSD can be drawn beside the bins.
+    pub fn noise_amplitude(&self, psd: f64) -> f64 {
+        (2.0 * psd * self.enbw_hz()).sqrt()
+    }
+
     /// One-sided PSD of bin `k` (units^2 / Hz).
     pub fn psd(&self, channel: usize, k: usize) -> f64 {
         self.power[channel][k] / self.enbw_hz()
@@ -240,6 +246,9 @@ mod tests {
         let mean = mid.iter().sum::<f64>() / mid.len() as f64;
         let expect = 2.0 * sd * sd / rate;
         assert!((mean / expect - 1.0).abs() < 0.02, "{mean} vs {expect}");
+        let bins: Vec<f64> = (10..n / 2 - 10).map(|k| a.amplitude(0, k)).collect();
+        let rms_reading = (bins.iter().map(|v| v * v).sum::<f64>() / bins.len() as f64).sqrt();
+        assert!((rms_reading / a.noise_amplitude(expect) - 1.0).abs() < 0.02);
         let var: f64 = a.power[0].iter().sum::<f64>() * a.resolution_hz() / a.enbw_hz();
         assert!((var / (sd * sd) - 1.0).abs() < 0.03, "{var}");
     }
