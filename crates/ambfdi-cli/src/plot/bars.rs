@@ -131,7 +131,14 @@ pub fn msd_bars_figure(
     render_sized(
         name,
         title,
-        &[MSD_LABEL, CASE_LABEL],
+        &[
+            MSD_LABEL,
+            if label_bars {
+                NETWORK_LABEL
+            } else {
+                CASE_LABEL
+            },
+        ],
         (FIGURE_WIDTH, TALL_FIGURE_HEIGHT),
         &d,
     )
