@@ -106,15 +106,19 @@ fn fault_action(d: &Detector, f: &DiagnosedFault) -> String {
     }
 }
 
-/// What would let the detector see a kind it is blind to, as an action.
-fn remedy_action(kind: FaultKind, r: Remedy) -> Option<String> {
-    match r {
-        Remedy::None => None,
-        other => Some(format!(
-            "To rule out {} faults as well: {other}.",
-            kind.words()
-        )),
+/// What would let the detector see the kinds it is blind to, as actions: one per remedy, naming
+/// every kind it would reveal.
+fn remedy_actions(d: &Diagnosis) -> Vec<String> {
+    let mut by: Vec<(Remedy, Vec<&str>)> = Vec::new();
+    for b in d.blind_spots.iter().filter(|b| b.remedy != Remedy::None) {
+        match by.iter_mut().find(|(r, _)| *r == b.remedy) {
+            Some((_, kinds)) => kinds.push(b.kind.words()),
+            None => by.push((b.remedy, vec![b.kind.words()])),
+        }
     }
+    by.into_iter()
+        .map(|(r, kinds)| format!("To rule out {} faults as well: {r}.", kinds.join(" and ")))
+        .collect()
 }
 
 /// The action for a data problem.
@@ -183,19 +187,21 @@ pub fn headline(d: &Diagnosis, detector: &Detector) -> String {
             "Out of envelope: the record was taken outside the conditions the detector covers."
                 .into()
         }
-        Status::Unusable => "Unusable record: the data cannot be diagnosed.".into(),
+        Status::Unusable => format!(
+            "Unusable record: {}.",
+            d.data_problems
+                .iter()
+                .map(|p| p.to_string())
+                .collect::<Vec<_>>()
+                .join("; ")
+        ),
     }
 }
 
 /// What to do, in order.
 pub fn advice(d: &Diagnosis, detector: &Detector) -> Vec<String> {
     let mut out = Vec::new();
-    let remedies = || {
-        d.blind_spots
-            .iter()
-            .filter_map(|b| remedy_action(b.kind, b.remedy))
-            .collect::<Vec<_>>()
-    };
+    let remedies = || remedy_actions(d);
     match d.status {
         Status::Healthy => {
             out.push(

@@ -110,12 +110,13 @@ pub(super) fn verdict_section(pg: &mut Page, r: &RecordSection, d: &Detector) {
         let _ = writeln!(pg.o, "<p class=\"caveat\">{}</p>", escape(&c));
     }
     pg.p(&format!(
-        "Record {}: {} samples at {} Hz ({} s), {} windows of {} s ({} samples left over), {} view, diagnosed at {} rpm.",
+        "Record {}: {} samples at {} Hz ({} s), {} window{} of {} s ({} samples left over), {} view, diagnosed at {} rpm.",
         r.name,
         rec.samples,
         num(rec.rate_hz, 5),
         num(rec.samples as f64 / rec.rate_hz, 4),
         rec.windows,
+        if rec.windows == 1 { "" } else { "s" },
         num(rec.window_s, 3),
         rec.leftover_samples,
         rec.view.name(),
