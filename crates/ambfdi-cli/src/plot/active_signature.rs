@@ -6,7 +6,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::backend::{Draw, note_frame, render_sized};
+use super::backend::{Draw, render_sized};
 use super::style::{AXIS, CAPTION, HPos, Mark, Pos, SMALL, TICK, VPos, key, text, text_at};
 use super::{Figure, PlotError};
 use ambfdi::diagnosis::active::ActiveSignatureTable;
@@ -153,7 +153,7 @@ impl Draw for ActiveDraw {
         for (v, view) in self.views.iter().enumerate() {
             let x0 = left + v as i32 * (cw * nc + gap);
             x_end = x0 + cw * nc;
-            note_frame(bx + x0..bx + x_end, by + top..by + bottom);
+            super::style::note_frame(bx + x0..bx + x_end, by + top..by + bottom);
             area.draw(&Text::new(
                 view.clone(),
                 ((x0 + x_end) / 2, 4),

@@ -1,13 +1,12 @@
 //! Rendering a figure twice, to SVG text and to an RGB bitmap encoded as PNG, with the embedded
 //! font (no fontconfig, no freetype, no system library).
 
-use std::cell::RefCell;
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::style::{FONT, titled};
+use super::style::{FONT, take_frames, titled};
 
 /// The embedded font: DejaVu Sans (licence in `assets/DejaVuSans-LICENSE.txt`).
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -45,16 +44,6 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
 /// The font family written into the SVG: the embedded font by name, so that a browser with
 /// DejaVu Sans lays the text out as the bitmap was, and a sans-serif one otherwise.
 pub const SVG_FONT_FAMILY: &str = "DejaVu Sans, Verdana, sans-serif";
-
-thread_local! {
-    /// The plotting frames of the figure being drawn (pixels: x0, y0, x1, y1).
-    static FRAMES: RefCell<Vec<[i32; 4]>> = const { RefCell::new(Vec::new()) };
-}
-
-/// Note a plotting frame of the figure being drawn (its plot area in pixels, inclusive ranges).
-pub(crate) fn note_frame(x: std::ops::Range<i32>, y: std::ops::Range<i32>) {
-    FRAMES.with(|f| f.borrow_mut().push([x.start, y.start, x.end, y.end]));
-}
 
 /// One rendered figure: its file stem, title, the axis labels it carries, and both renderings.
 #[derive(Debug, Clone)]
@@ -130,14 +119,14 @@ pub(crate) fn render_sized<D: Draw>(
 ) -> Result<Figure, PlotError> {
     ensure_font()?;
     let mut svg = String::new();
-    FRAMES.with(|f| f.borrow_mut().clear());
+    take_frames();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         drawing.draw(&titled(&root, title)?)?;
         root.present()?;
     }
-    let frames = FRAMES.with(|f| std::mem::take(&mut *f.borrow_mut()));
+    let frames = take_frames();
     let svg = svg.replace(
         &format!("font-family=\"{FONT}\""),
         &format!("font-family=\"{SVG_FONT_FAMILY}\""),
@@ -149,7 +138,7 @@ pub(crate) fn render_sized<D: Draw>(
         drawing.draw(&titled(&root, title)?)?;
         root.present()?;
     }
-    FRAMES.with(|f| f.borrow_mut().clear());
+    take_frames();
     Ok(Figure {
         name: name.to_string(),
         title: title.to_string(),

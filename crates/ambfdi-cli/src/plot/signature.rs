@@ -187,7 +187,7 @@ impl Draw for HeatDraw {
             let x0 = left + v as i32 * (cw * nc + gap);
             x_end = x0 + cw * nc;
             let (bx, by) = area.get_base_pixel();
-            super::backend::note_frame(bx + x0..bx + x_end, by + top..by + bottom);
+            super::style::note_frame(bx + x0..bx + x_end, by + top..by + bottom);
             area.draw(&Text::new(
                 view.clone(),
                 ((x0 + x_end) / 2, 8),

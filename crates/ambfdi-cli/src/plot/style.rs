@@ -135,12 +135,27 @@ where
     Ok(())
 }
 
+thread_local! {
+    /// The plotting frames of the figure being drawn (pixels: x0, y0, x1, y1).
+    static FRAMES: std::cell::RefCell<Vec<[i32; 4]>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Note a plotting frame of the figure being drawn (its plot area in pixels).
+pub(crate) fn note_frame(x: std::ops::Range<i32>, y: std::ops::Range<i32>) {
+    FRAMES.with(|f| f.borrow_mut().push([x.start, y.start, x.end, y.end]));
+}
+
+/// The frames noted since the last call (and forget them).
+pub(crate) fn take_frames() -> Vec<[i32; 4]> {
+    FRAMES.with(|f| std::mem::take(&mut *f.borrow_mut()))
+}
+
 /// Note a chart's plot area as a frame of the figure (for the layout checks).
 pub fn frame<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
     chart: &ChartContext<'_, DB, CT>,
 ) {
     let (x, y) = chart.plotting_area().get_pixel_range();
-    super::backend::note_frame(x, y);
+    note_frame(x, y);
 }
 
 /// Draw the series legend of a chart.

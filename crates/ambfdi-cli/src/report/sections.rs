@@ -377,13 +377,16 @@ fn crossing_table(pg: &mut Page, data: &ModelData) {
                 s.required_percent
                     .map(|r| n(r, 3))
                     .unwrap_or_else(|| t("none (AF < 2.5)")),
-                Cell {
-                    hit: !s.meets_requirement(),
-                    ..t(if s.meets_requirement() {
-                        "meets"
-                    } else {
-                        "short"
-                    })
+                {
+                    let driven = c.whirl == Whirl::Forward && (c.order - 1.0).abs() < 1e-9;
+                    Cell {
+                        hit: driven && !s.meets_requirement(),
+                        ..t(match (s.meets_requirement(), driven) {
+                            (true, _) => "meets",
+                            (false, true) => "short",
+                            (false, false) => "short (not driven by unbalance)",
+                        })
+                    }
                 },
             ]
         })

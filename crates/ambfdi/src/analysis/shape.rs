@@ -29,6 +29,10 @@ impl fmt::Display for ShapeKind {
         match self {
             ShapeKind::Cylindrical => f.write_str("cylindrical"),
             ShapeKind::Conical => f.write_str("conical"),
+            // A bent shape that does not cross the axis is a translational mode with the shaft
+            // bending, one crossing it once a tilting one.
+            ShapeKind::Bending { nodes: 0 } => f.write_str("cylindrical, shaft bending"),
+            ShapeKind::Bending { nodes: 1 } => f.write_str("conical, shaft bending"),
             ShapeKind::Bending { nodes } => write!(f, "bending, {nodes} nodal points"),
         }
     }
