@@ -61,7 +61,7 @@ fn injected_records_carry_the_signals_and_detect_reports_estimates() {
     assert!((e - 0.25).abs() < 0.0025, "estimate {e}");
     let i = f["interval"].as_array().unwrap();
     assert!(i[0].as_f64().unwrap() < e && e < i[1].as_f64().unwrap());
-    // `report` diagnoses the same files through the same path: the same document, byte for byte.
+    // `report` diagnoses the same files through the same path: the same document.
     let rep = dir.join("rep");
     let o = run(&[
         "report",
@@ -73,9 +73,16 @@ fn injected_records_carry_the_signals_and_detect_reports_estimates() {
         rep.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let from_report: serde_json::Value =
+    let mut from_report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(rep.join("diagnosis.json")).unwrap())
             .unwrap();
+    // The report adds the per-window values (here the active blocks); the rest is detect's.
+    let per_window = from_report
+        .as_object_mut()
+        .unwrap()
+        .remove("per_window")
+        .expect("the report's diagnosis.json carries per_window");
+    assert!(!per_window["active_blocks"].as_array().unwrap().is_empty());
     assert_eq!(from_report, v, "report and detect disagree");
     let page = std::fs::read_to_string(rep.join("index.html")).unwrap();
     assert!(page.contains("bias current z4"), "the page names the fault");
