@@ -150,14 +150,14 @@ fn detect_refuses_bad_data_and_bad_detectors() {
         "--duration",
         "5",
         "--rate",
-        "5000",
+        "1000",
         "--out",
         slow.to_str().unwrap(),
     ]);
     assert!(o.status.success());
     assert_user_error(
         &run(&["detect", "--detector", d, "--data", slow.to_str().unwrap()]),
-        &["sample rate", "5000"],
+        &["sample rate 1000 Hz", "below", "2000 Hz"],
     );
     let text = std::fs::read_to_string(&short).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();

@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::style::{FONT, titled};
+use super::style::{FONT, take_frames, titled};
 
 /// The embedded font: DejaVu Sans (licence in `assets/DejaVuSans-LICENSE.txt`).
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -41,6 +41,10 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
     }
 }
 
+/// The font family written into the SVG: the embedded font by name, so that a browser with
+/// DejaVu Sans lays the text out as the bitmap was, and a sans-serif one otherwise.
+pub const SVG_FONT_FAMILY: &str = "DejaVu Sans, Verdana, sans-serif";
+
 /// One rendered figure: its file stem, title, the axis labels it carries, and both renderings.
 #[derive(Debug, Clone)]
 pub struct Figure {
@@ -50,6 +54,9 @@ pub struct Figure {
     pub title: String,
     /// The axis labels drawn (with units), for captions and checks.
     pub axis_labels: Vec<String>,
+    /// The plotting frames (plot areas, in pixels: x0, y0, x1, y1), for the layout checks: no
+    /// text may cross their edges.
+    pub frames: Vec<[i32; 4]>,
     /// Width (px).
     pub width: u32,
     /// Height (px).
@@ -112,12 +119,18 @@ pub(crate) fn render_sized<D: Draw>(
 ) -> Result<Figure, PlotError> {
     ensure_font()?;
     let mut svg = String::new();
+    take_frames();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         drawing.draw(&titled(&root, title)?)?;
         root.present()?;
     }
+    let frames = take_frames();
+    let svg = svg.replace(
+        &format!("font-family=\"{FONT}\""),
+        &format!("font-family=\"{SVG_FONT_FAMILY}\""),
+    );
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
@@ -125,10 +138,12 @@ pub(crate) fn render_sized<D: Draw>(
         drawing.draw(&titled(&root, title)?)?;
         root.present()?;
     }
+    take_frames();
     Ok(Figure {
         name: name.to_string(),
         title: title.to_string(),
         axis_labels: axis_labels.iter().map(|s| s.to_string()).collect(),
+        frames,
         width: w,
         height: h,
         svg,

@@ -66,6 +66,35 @@ pub fn solve_complex(m: &DMatrix<C64>, rhs: &DVector<C64>) -> DVector<C64> {
     DVector::from_fn(n, |i, _| x[(i, 0)])
 }
 
+/// `x = m^{-1} rhs` for a square complex `m` and several right-hand sides (one LU with partial
+/// pivoting); NaN or infinite entries when `m` is singular.
+///
+/// # Panics
+/// When `m` is not square or `rhs` does not have `m.nrows()` rows.
+pub fn solve_complex_many(m: &DMatrix<C64>, rhs: &DMatrix<C64>) -> DMatrix<C64> {
+    let n = m.nrows();
+    let k = rhs.ncols();
+    assert!(
+        m.ncols() == n && rhs.nrows() == n,
+        "solve_complex_many: shapes"
+    );
+    let (lu, fwd, bwd) = lu_factor(m);
+    let perm = faer::perm::PermRef::new_checked(&fwd, &bwd, n);
+    let mut x = Mat::<C64>::from_fn(n, k, |i, j| rhs[(i, j)]);
+    let par = Par::Seq;
+    let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, C64>(n, k, par));
+    solve::solve_in_place_with_conj(
+        lu.as_ref(),
+        lu.as_ref(),
+        perm,
+        Conj::No,
+        x.as_mut(),
+        par,
+        MemStack::new(&mut mem),
+    );
+    DMatrix::from_fn(n, k, |i, j| x[(i, j)])
+}
+
 /// `m^{-1}` for a square complex `m` (LU with partial pivoting); NaN or infinite entries when
 /// `m` is singular.
 ///

@@ -389,11 +389,14 @@ impl Record {
             .filter(|c| Derivation::can_derive(&cl, &inputs, c, rate).is_ok())
             .collect();
         let required = required_channels(detector);
-        let missing: Vec<String> = required
+        let missing: Vec<(String, String)> = required
             .iter()
             .filter(|c| !derivable.contains(c))
-            .filter_map(|c| Derivation::can_derive(&cl, &inputs, c, rate).err())
-            .map(|e| e.to_string())
+            .filter_map(|c| match Derivation::can_derive(&cl, &inputs, c, rate) {
+                Err(SimulationError::CannotDerive { needs, .. }) => Some((c.clone(), needs)),
+                Err(e) => Some((c.clone(), e.to_string())),
+                Ok(()) => None,
+            })
             .collect();
         if let Some(ad) = &detector.active {
             let tests: Vec<String> = ad
@@ -415,10 +418,7 @@ impl Record {
             }
         }
         if !missing.is_empty() {
-            return Err(content(format!(
-                "the record cannot give what the detector reads: {}",
-                missing.join("; ")
-            )));
+            return Err(content(missing_message(&layout, &inputs, &missing)));
         }
         let window_s = options.window_s.unwrap_or(detector.calibration.window_s);
         let settings = EvidenceSettings {
@@ -481,6 +481,40 @@ impl Record {
             evidence,
         })
     }
+}
+
+/// What a record lacks: for a native record the columns; through a map what each group of
+/// channels needs.
+fn missing_message(layout: &Layout, inputs: &[String], missing: &[(String, String)]) -> String {
+    let names = |v: &[&String]| {
+        v.iter()
+            .map(|s| format!("`{s}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if !layout.mapped {
+        let m: Vec<&String> = missing.iter().map(|(c, _)| c).collect();
+        return format!(
+            "the data lack the channel(s) {} that the detector reads (they have: {})",
+            names(&m),
+            inputs.join(", ")
+        );
+    }
+    let mut groups: Vec<(&str, Vec<&String>)> = Vec::new();
+    for (c, needs) in missing {
+        match groups.iter_mut().find(|(n, _)| n == needs) {
+            Some((_, v)) => v.push(c),
+            None => groups.push((needs, vec![c])),
+        }
+    }
+    format!(
+        "the record cannot give what the detector reads: {}",
+        groups
+            .iter()
+            .map(|(needs, chans)| format!("{} need {needs}", names(chans)))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )
 }
 
 /// The channels without which the detector cannot diagnose: its networks' and the test-signal
