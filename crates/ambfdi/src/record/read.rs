@@ -337,32 +337,7 @@ impl Record {
                 message: m,
             })?,
         };
-        let mut notes = Vec::new();
-        if let Some(h) = sidecar.as_ref().and_then(|s| s.rig_hash.as_ref())
-            && *h != detector.rig_hash
-        {
-            notes.push(ReadNote::OtherRig {
-                record_rig: sidecar
-                    .as_ref()
-                    .and_then(|s| s.rig.clone())
-                    .unwrap_or_default(),
-                record_hash: h.clone(),
-                detector_rig: detector.rig_name.clone(),
-                detector_hash: detector.rig_hash.clone(),
-            });
-        }
-        let sidecar_view = sidecar.as_ref().and_then(|s| s.view);
-        let view = options
-            .view
-            .or(layout.view)
-            .or(sidecar_view)
-            .unwrap_or(View::True);
-        if let Some(sv) = sidecar_view.filter(|v| *v != view) {
-            notes.push(ReadNote::ViewOverridden {
-                sidecar: sv,
-                used: view,
-            });
-        }
+        let (view, mut notes) = view_and_notes(sidecar.as_ref(), &layout, detector, options);
         let rate = probe_rate(src, layout.time)?;
         let min_rate = detector.min_rate_hz();
         if rate < min_rate {
@@ -383,43 +358,8 @@ impl Record {
             .rig
             .closed_loop()
             .map_err(|e| content(e.to_string()))?;
-        let derivable: Vec<String> = detector
-            .record_channels()
-            .into_iter()
-            .filter(|c| Derivation::can_derive(&cl, &inputs, c, rate).is_ok())
-            .collect();
-        let required = required_channels(detector);
-        let missing: Vec<(String, String)> = required
-            .iter()
-            .filter(|c| !derivable.contains(c))
-            .filter_map(|c| match Derivation::can_derive(&cl, &inputs, c, rate) {
-                Err(SimulationError::CannotDerive { needs, .. }) => Some((c.clone(), needs)),
-                Err(e) => Some((c.clone(), e.to_string())),
-                Ok(()) => None,
-            })
-            .collect();
-        if let Some(ad) = &detector.active {
-            let tests: Vec<String> = ad
-                .required_channels()
-                .into_iter()
-                .filter(|c| c.starts_with("d_") && !derivable.contains(c))
-                .collect();
-            if !tests.is_empty() {
-                return Err(content(format!(
-                    "the detector was trained with test signals on {} (its networks expect them), but the record lacks {}; record with the test signals on (ambfdi simulate --inject ..., or map the test-signal columns as test:<axis>) or train a detector without them",
-                    ad.design
-                        .signals
-                        .iter()
-                        .map(|s| s.axis.label())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    tests.join(", ")
-                )));
-            }
-        }
-        if !missing.is_empty() {
-            return Err(content(missing_message(&layout, &inputs, &missing)));
-        }
+        let derivable =
+            derivable_channels(detector, &cl, &layout, &inputs, rate).map_err(content)?;
         let window_s = options.window_s.unwrap_or(detector.calibration.window_s);
         let settings = EvidenceSettings {
             view,
@@ -431,33 +371,7 @@ impl Record {
             .map_err(|e| content(e.to_string()))?;
         let plan = Derivation::plan(&cl, &inputs, sink.labels(), rate)
             .map_err(|e| content(e.to_string()))?;
-        let derived: Vec<String> = sink
-            .labels()
-            .iter()
-            .filter(|l| !inputs.contains(l))
-            .cloned()
-            .collect();
-        let factors: Vec<f64> = layout.inputs.iter().map(|i| i.to_si).collect();
-        let columns: Vec<usize> = layout.inputs.iter().map(|i| i.column).collect();
-        let timeline = if plan.is_identity() && factors.iter().all(|f| *f == 1.0) {
-            // The native layout with every channel recorded: the channels as they are.
-            let order: Vec<usize> = sink
-                .labels()
-                .iter()
-                .map(|l| columns[inputs.iter().position(|x| x == l).unwrap_or(0)])
-                .collect();
-            stream_samples(src, layout.time, &order, &mut sink)?
-        } else {
-            if !derived.is_empty() {
-                notes.push(ReadNote::Derived {
-                    channels: derived,
-                    discarded: plan.discard() + 4,
-                });
-            }
-            let mut deriving = DerivingSink::new(plan, &mut sink);
-            let mut to_si = ToSi::new(factors, &mut deriving);
-            stream_samples(src, layout.time, &columns, &mut to_si)?
-        };
+        let timeline = stream_through(src, &layout, plan, &mut sink, &mut notes)?;
         if timeline.gaps > 0 {
             notes.push(ReadNote::Breaks {
                 count: timeline.gaps,
@@ -481,6 +395,126 @@ impl Record {
             evidence,
         })
     }
+}
+
+/// The view to read in (the option, the map's, the sidecar's, else true) and the notes on the
+/// sidecar (another rig, another view).
+fn view_and_notes(
+    sidecar: Option<&Sidecar>,
+    layout: &Layout,
+    detector: &Detector,
+    options: &ReadOptions,
+) -> (View, Vec<ReadNote>) {
+    let mut notes = Vec::new();
+    if let Some(h) = sidecar.and_then(|s| s.rig_hash.as_ref())
+        && *h != detector.rig_hash
+    {
+        notes.push(ReadNote::OtherRig {
+            record_rig: sidecar.and_then(|s| s.rig.clone()).unwrap_or_default(),
+            record_hash: h.clone(),
+            detector_rig: detector.rig_name.clone(),
+            detector_hash: detector.rig_hash.clone(),
+        });
+    }
+    let sidecar_view = sidecar.and_then(|s| s.view);
+    let view = options
+        .view
+        .or(layout.view)
+        .or(sidecar_view)
+        .unwrap_or(View::True);
+    if let Some(sv) = sidecar_view.filter(|v| *v != view) {
+        notes.push(ReadNote::ViewOverridden {
+            sidecar: sv,
+            used: view,
+        });
+    }
+    (view, notes)
+}
+
+/// The detector's channels the record's inputs give; a message naming what is missing when a
+/// channel it cannot do without is among them.
+fn derivable_channels(
+    detector: &Detector,
+    cl: &crate::closed_loop::ClosedLoop,
+    layout: &Layout,
+    inputs: &[String],
+    rate: f64,
+) -> Result<Vec<String>, String> {
+    let derivable: Vec<String> = detector
+        .record_channels()
+        .into_iter()
+        .filter(|c| Derivation::can_derive(cl, inputs, c, rate).is_ok())
+        .collect();
+    let missing: Vec<(String, String)> = required_channels(detector)
+        .iter()
+        .filter(|c| !derivable.contains(c))
+        .filter_map(|c| match Derivation::can_derive(cl, inputs, c, rate) {
+            Err(SimulationError::CannotDerive { needs, .. }) => Some((c.clone(), needs)),
+            Err(e) => Some((c.clone(), e.to_string())),
+            Ok(()) => None,
+        })
+        .collect();
+    if let Some(ad) = &detector.active {
+        let tests: Vec<String> = ad
+            .required_channels()
+            .into_iter()
+            .filter(|c| c.starts_with("d_") && !derivable.contains(c))
+            .collect();
+        if !tests.is_empty() {
+            return Err(format!(
+                "the detector was trained with test signals on {} (its networks expect them), but the record lacks {}; record with the test signals on (ambfdi simulate --inject ..., or map the test-signal columns as test:<axis>) or train a detector without them",
+                ad.design
+                    .signals
+                    .iter()
+                    .map(|s| s.axis.label())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                tests.join(", ")
+            ));
+        }
+    }
+    if !missing.is_empty() {
+        return Err(missing_message(layout, inputs, &missing));
+    }
+    Ok(derivable)
+}
+
+/// Stream the record's inputs into the evidence sink: as they are when nothing is derived, else
+/// converted to SI and through the derivation (noted).
+fn stream_through(
+    src: &mut dyn RecordSource,
+    layout: &Layout,
+    plan: Derivation,
+    sink: &mut EvidenceSink,
+    notes: &mut Vec<ReadNote>,
+) -> Result<super::source::Timeline, IoError> {
+    let inputs = layout.labels();
+    let factors: Vec<f64> = layout.inputs.iter().map(|i| i.to_si).collect();
+    let columns: Vec<usize> = layout.inputs.iter().map(|i| i.column).collect();
+    if plan.is_identity() && factors.iter().all(|f| *f == 1.0) {
+        // The native layout with every channel recorded: the channels as they are.
+        let order: Vec<usize> = sink
+            .labels()
+            .iter()
+            .map(|l| columns[inputs.iter().position(|x| x == l).unwrap_or(0)])
+            .collect();
+        return stream_samples(src, layout.time, &order, sink);
+    }
+    let derived: Vec<String> = sink
+        .labels()
+        .iter()
+        .filter(|l| !inputs.contains(l))
+        .cloned()
+        .collect();
+    if !derived.is_empty() {
+        notes.push(ReadNote::Derived {
+            channels: derived,
+            discarded: plan.discard() + 4,
+        });
+    }
+    let mut deriving = DerivingSink::new(plan, sink);
+    let mut to_si = ToSi::new(factors, &mut deriving);
+    stream_samples(src, layout.time, &columns, &mut to_si)
 }
 
 /// What a record lacks: for a native record the columns; through a map what each group of

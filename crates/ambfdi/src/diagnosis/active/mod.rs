@@ -189,7 +189,7 @@ impl ActiveDetector {
     /// `rate_hz` (the test signal's period must be a whole number of its samples).
     ///
     /// # Errors
-    /// [`DiagnosisError::Data`] when the period is not a whole number of samples at that rate, or
+    /// [`super::DiagnosisError::Data`] when the period is not a whole number of samples at that rate, or
     /// a test line is not below the record's Nyquist frequency.
     pub fn sink(
         &self,
