@@ -1,6 +1,5 @@
 //! Writing time series as CSV, through an [`OutputFile`] (whole or not at all).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::IoError;
@@ -53,7 +52,7 @@ impl CsvWriter {
             let _ = write!(self.line, ",{v:e}");
         }
         self.line.push('\n');
-        let path = self.out.path().display().to_string();
+        let path = self.out.name();
         self.out
             .writer()
             .map_err(|e| SimulationError::Sink(e.to_string()))?

@@ -13,7 +13,9 @@ pub use csv_out::{CsvWriter, metadata_path};
 pub use csv_source::CsvSource;
 pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
 pub use open::open_source;
-pub use output::{OutputFile, write_atomic};
+pub use output::{
+    OutputFile, check_output, is_stdout, pending, remove_pending, same_file, write_atomic,
+};
 pub use read::{ReadNote, ReadOptions, Record, Sidecar};
 pub use source::{
     BLOCK_ROWS, Block, Flow, RecordSource, TimeBase, Timeline, probe_rate, stream_samples,
