@@ -75,7 +75,7 @@ pub fn design_injection(
     settings: &InjectionSettings,
     rate_hz: f64,
 ) -> Result<InjectionDesign, AnalysisError> {
-    settings.validate()?;
+    settings.validate_at(rate_hz)?;
     let h = 1.0 / rate_hz;
     let (ab, bal) = balance(cl.a()).map_err(|e| AnalysisError::Linalg(e.to_string()))?;
     let r = Responses {

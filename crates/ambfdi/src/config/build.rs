@@ -1,12 +1,25 @@
 //! Turning a parsed rig file into validated model objects, with errors that name the entry and key.
 
-use super::ConfigError;
 use super::schema::{BearingT, ControllerT, RigFile, ShaftT};
+use super::{ConfigError, num};
 use crate::bearing::{AmbAxisParams, Bearing, LinearBearing, MagneticBearing};
 use crate::controller::{PidLeadDesign, StateSpace, TransferFunction};
 use crate::excitation::{Excitation, Noise, Unbalance};
 use crate::rig::{Rig, rpm_to_rad_s};
 use crate::rotor::{Disc, Rotor, RotorOptions, ShaftElement};
+
+/// The highest operating speed (rpm): ten times the fastest rotors built.
+pub const MAX_SPEED_RPM: f64 = 1.0e6;
+
+/// The most shaft elements of a rig file (a dense modal analysis of the closed loop grows with
+/// the cube of its states: about 10 s at this size on one core).
+pub const MAX_ELEMENTS: usize = 200;
+
+/// The most states of a controller (`state-space` or `transfer-function`).
+pub const MAX_CONTROLLER_ORDER: usize = 20;
+
+/// The most states of a rig's closed loop (8 per node, and each AMB's controllers).
+pub const MAX_STATES: usize = 2000;
 
 fn invalid(place: impl Into<String>, msg: impl Into<String>) -> ConfigError {
     ConfigError::Invalid {
@@ -21,7 +34,7 @@ fn positive(place: &str, key: &str, v: f64, unit: &str) -> Result<f64, ConfigErr
     } else {
         Err(invalid(
             place,
-            format!("{key} = {v} {unit} must be finite and positive"),
+            format!("{key} = {} {unit} must be finite and positive", num(v)),
         ))
     }
 }
@@ -32,7 +45,7 @@ fn non_negative(place: &str, key: &str, v: f64, unit: &str) -> Result<f64, Confi
     } else {
         Err(invalid(
             place,
-            format!("{key} = {v} {unit} must be finite and >= 0"),
+            format!("{key} = {} {unit} must be finite and >= 0", num(v)),
         ))
     }
 }
@@ -71,6 +84,23 @@ pub fn build_rig(file: &RigFile) -> Result<Rig, ConfigError> {
     let rotor =
         Rotor::new(elements, discs, beta, options).map_err(|e| invalid("rotor", e.to_string()))?;
     let bearings = bearings(file, n_nodes)?;
+    let states = 8 * n_nodes
+        + bearings
+            .iter()
+            .map(|b| match b {
+                Bearing::Magnetic(m) => 2 * m.controller.order(),
+                Bearing::Linear(_) => 0,
+            })
+            .sum::<usize>();
+    if states > MAX_STATES {
+        return Err(invalid(
+            "[[shaft]] and [[bearing]]",
+            format!(
+                "{} elements and their controllers give a closed loop of {states} states, more than the limit of {MAX_STATES}",
+                n_nodes - 1
+            ),
+        ));
+    }
     let speed = rpm_to_rad_s(speed_rpm(file)?);
     let unbalances = unbalances(file, &rotor, n_nodes)?;
     let noise = noise(file, &unbalances, speed)?;
@@ -113,6 +143,15 @@ fn shaft_elements(file: &RigFile) -> Result<Vec<ShaftElement>, ConfigError> {
         let repeat = s.repeat.unwrap_or(1);
         if repeat < 1 {
             return Err(invalid(&place, format!("repeat = {repeat} must be >= 1")));
+        }
+        let total = (elements.len() as i64).saturating_add(repeat);
+        if total > MAX_ELEMENTS as i64 {
+            return Err(invalid(
+                &place,
+                format!(
+                    "repeat = {repeat} makes {total} shaft elements in all, more than the limit of {MAX_ELEMENTS}"
+                ),
+            ));
         }
         for _ in 0..repeat {
             elements.push(e.clone());
@@ -176,10 +215,13 @@ fn speed_rpm(file: &RigFile) -> Result<f64, ConfigError> {
         .as_ref()
         .map(|o| o.speed_rpm)
         .ok_or_else(|| invalid("[operation]", "the table is missing (speed_rpm)"))?;
-    if !(speed_rpm.is_finite() && speed_rpm >= 0.0) {
+    if !(speed_rpm.is_finite() && (0.0..=MAX_SPEED_RPM).contains(&speed_rpm)) {
         return Err(invalid(
             "[operation]",
-            format!("speed_rpm = {speed_rpm} rpm must be finite and >= 0"),
+            format!(
+                "speed_rpm = {} rpm must be finite, >= 0 and at most {MAX_SPEED_RPM:e}",
+                num(speed_rpm)
+            ),
         ));
     }
     Ok(speed_rpm)
@@ -211,7 +253,7 @@ fn unbalances(
         if !phase_deg.is_finite() {
             return Err(invalid(
                 &place,
-                format!("phase_deg = {phase_deg} is not finite"),
+                format!("phase_deg = {} is not finite", num(phase_deg)),
             ));
         }
         v.push(Unbalance {
@@ -418,9 +460,13 @@ fn bearing(place: &str, b: &BearingT, n_nodes: usize) -> Result<Bearing, ConfigE
                 sensor_gain: ks,
                 amplifier_gain: kp,
             };
-            params
-                .validate(place)
-                .map_err(|e| invalid(place, e.to_string()))?;
+            derived_gains(place, b, &params)?;
+            // The place is added once, by `invalid`.
+            params.validate(place).map_err(|e| {
+                let m = e.to_string();
+                let m = m.strip_prefix(&format!("{place}: ")).unwrap_or(&m);
+                invalid(place, m)
+            })?;
             let (controller, kind) = controller(place, b.controller.as_ref(), &params)?;
             Ok(Bearing::Magnetic(MagneticBearing::new(
                 node, params, controller, &kind,
@@ -431,6 +477,29 @@ fn bearing(place: &str, b: &BearingT, n_nodes: usize) -> Result<Bearing, ConfigE
             format!("kind = \"{other}\" is not a bearing kind (use \"linear\" or \"amb\")"),
         )),
     }
+}
+
+/// The gains that follow from the keys written (km or ki, bias_current, air_gap) must be finite
+/// and non-zero: an error names the keys as written, not the derived value alone.
+fn derived_gains(place: &str, b: &BearingT, p: &AmbAxisParams) -> Result<(), ConfigError> {
+    let (km, ki, kz) = (p.km, p.ki(), p.kz());
+    let usable = |v: f64| v.is_finite() && v > 0.0;
+    if usable(km) && usable(ki) && usable(kz) {
+        return Ok(());
+    }
+    let written = match (b.ki, b.km) {
+        (Some(k), _) => format!("ki = {} N/A", num(k)),
+        (None, Some(k)) => format!("km = {} N m^2/A^2", num(k)),
+        (None, None) => String::new(),
+    };
+    Err(invalid(
+        place,
+        format!(
+            "{written}, bias_current = {} A and air_gap = {} m give km = {km:e} N m^2/A^2, ki = {ki:e} N/A and kz = {kz:e} N/m (paper Eq. 3), which are not usable numbers; check their sizes and units (air_gap in metres, e.g. 1.0e-3)",
+            num(p.bias_current),
+            num(p.air_gap)
+        ),
+    ))
 }
 
 /// The controller of an AMB entry (`controller = "reference"`, or a table of kind `pid`,
@@ -490,6 +559,16 @@ fn controller(
                 .den
                 .clone()
                 .ok_or_else(|| invalid(&cplace, "key `den` is required"))?;
+            if den.len() > MAX_CONTROLLER_ORDER + 1 || num.len() > MAX_CONTROLLER_ORDER + 1 {
+                return Err(invalid(
+                    &cplace,
+                    format!(
+                        "num has {} and den {} coefficients: a controller of more than {MAX_CONTROLLER_ORDER} states is not supported",
+                        num.len(),
+                        den.len()
+                    ),
+                ));
+            }
             TransferFunction::new(num, den)
                 .and_then(|tf| tf.realise())
                 .map_err(err)?
@@ -586,6 +665,14 @@ fn state_space(cplace: &str, t: &ControllerT) -> Result<StateSpace, ConfigError>
         t.a.clone()
             .ok_or_else(|| invalid(cplace, "key `a` (rows of Ac) is required"))?;
     let k = a.len();
+    if k > MAX_CONTROLLER_ORDER {
+        return Err(invalid(
+            cplace,
+            format!(
+                "a has {k} rows: a controller of more than {MAX_CONTROLLER_ORDER} states is not supported"
+            ),
+        ));
+    }
     if let Some((i, r)) = a.iter().enumerate().find(|(_, r)| r.len() != k) {
         return Err(invalid(
             cplace,

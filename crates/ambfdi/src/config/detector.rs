@@ -19,6 +19,10 @@ fn invalid(place: impl Into<String>, msg: impl Into<String>) -> ConfigError {
 /// # Errors
 /// [`ConfigError::Invalid`] naming the table and key.
 pub fn detector_settings(cfg: &RigConfig) -> Result<DetectorSettings, ConfigError> {
+    detector_settings_of(cfg).map_err(|e| e.in_file(&cfg.source_name))
+}
+
+fn detector_settings_of(cfg: &RigConfig) -> Result<DetectorSettings, ConfigError> {
     let mut s = DetectorSettings::default();
     if let Some(m) = &cfg.file.measurement {
         s.measured_extra = m.extra.clone().unwrap_or_default();
@@ -26,10 +30,11 @@ pub fn detector_settings(cfg: &RigConfig) -> Result<DetectorSettings, ConfigErro
     if let Some(d) = &cfg.file.detector {
         let t = &mut s.training;
         if let Some(n) = d.samples {
-            if !(10..=1_000_000).contains(&n) {
+            let max = crate::residual::MAX_TRAINING_SAMPLES as i64;
+            if !(10..=max).contains(&n) {
                 return Err(invalid(
                     "[detector]",
-                    format!("samples = {n} must be in 10..=1000000"),
+                    format!("samples = {n} must be in 10..={max}"),
                 ));
             }
             t.samples = n as usize;
@@ -97,6 +102,10 @@ pub fn detector_settings(cfg: &RigConfig) -> Result<DetectorSettings, ConfigErro
 /// # Errors
 /// [`ConfigError::Invalid`] naming the entry and key.
 pub fn faults(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
+    faults_of(cfg).map_err(|e| e.in_file(&cfg.source_name))
+}
+
+fn faults_of(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
     let mut out = Vec::new();
     for (i, f) in cfg.file.fault.iter().enumerate() {
         let place = format!("[[fault]] entry {}", i + 1);
@@ -150,6 +159,18 @@ pub fn faults(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
                 )
             }
         };
+        if let Some(j) = out
+            .iter()
+            .position(|g: &Fault| g.kind == kind && g.location == location)
+        {
+            return Err(invalid(
+                &place,
+                format!(
+                    "a second {kind} fault on {location} ([[fault]] entry {} has one): give one value per location",
+                    j + 1
+                ),
+            ));
+        }
         out.push(Fault {
             kind,
             location,
@@ -167,6 +188,14 @@ pub fn faults(cfg: &RigConfig) -> Result<Vec<Fault>, ConfigError> {
 /// [`ConfigError::Invalid`] naming the key, [`ConfigError::NotAnAmbAxis`] for an axis without an
 /// AMB, [`ConfigError::UnknownSignalKind`] for a signal kind that does not exist.
 pub fn injection_settings(
+    cfg: &RigConfig,
+    cli_axes: &[String],
+    cli_level: Option<f64>,
+) -> Result<Option<crate::excitation::InjectionSettings>, ConfigError> {
+    injection_settings_of(cfg, cli_axes, cli_level).map_err(|e| e.in_file(&cfg.source_name))
+}
+
+fn injection_settings_of(
     cfg: &RigConfig,
     cli_axes: &[String],
     cli_level: Option<f64>,
@@ -215,7 +244,10 @@ pub fn injection_settings(
     }
     let mut s = InjectionSettings::multisine(axes);
     if let Some(k) = &t.signal {
-        s.signal = SignalKind::parse(k).ok_or_else(|| ConfigError::UnknownSignalKind(k.clone()))?;
+        s.signal = SignalKind::parse(k).ok_or_else(|| ConfigError::UnknownSignalKind {
+            place: "[injection]".into(),
+            kind: k.clone(),
+        })?;
     }
     if let Some(v) = t.level_percent {
         s.level_percent = v;
@@ -235,6 +267,47 @@ pub fn injection_settings(
     if let Some(v) = t.seed {
         s.seed = v;
     }
-    s.validate().map_err(|e| invalid(place, e.to_string()))?;
+    s.validate().map_err(|e| {
+        let m = e.to_string();
+        invalid(place, m.strip_prefix("injection: ").unwrap_or(&m))
+    })?;
     Ok(Some(s))
+}
+
+/// The `[simulation]` table: defaults of `simulate` (rate 10 kHz, 4 s, seed 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulationDefaults {
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The `[simulation]` table's values, checked; the defaults where it is silent.
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming the file, the key and the value.
+pub fn simulation_defaults(cfg: &RigConfig) -> Result<SimulationDefaults, ConfigError> {
+    let t = cfg.file.simulation.clone().unwrap_or_default();
+    let place = format!("{}: [simulation]", cfg.source_name);
+    let positive = |key: &str, v: f64, unit: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(invalid(
+                &place,
+                format!(
+                    "{key} = {} {unit} must be finite and positive",
+                    super::num(v)
+                ),
+            ))
+        }
+    };
+    Ok(SimulationDefaults {
+        rate_hz: positive("rate_hz", t.rate_hz.unwrap_or(10_000.0), "Hz")?,
+        duration_s: positive("duration_s", t.duration_s.unwrap_or(4.0), "s")?,
+        seed: t.seed.unwrap_or(1),
+    })
 }

@@ -5,8 +5,10 @@ mod build;
 mod detector;
 pub mod schema;
 
-pub use build::build_rig;
-pub use detector::{detector_settings, faults, injection_settings};
+pub use build::{MAX_CONTROLLER_ORDER, MAX_ELEMENTS, MAX_SPEED_RPM, MAX_STATES, build_rig};
+pub use detector::{
+    SimulationDefaults, detector_settings, faults, injection_settings, simulation_defaults,
+};
 pub use schema::RigFile;
 
 use std::path::Path;
@@ -74,8 +76,67 @@ pub enum ConfigError {
         amb_axes: Vec<AxisId>,
     },
     /// A test-signal kind that does not exist.
-    #[error("[injection]: signal = \"{0}\" is not multisine, noise or prbs")]
-    UnknownSignalKind(String),
+    #[error("{place}: signal = \"{kind}\" is not multisine, noise or prbs")]
+    UnknownSignalKind {
+        /// The file and `[injection]`.
+        place: String,
+        /// The kind as written.
+        kind: String,
+    },
+}
+
+impl ConfigError {
+    /// The error with the file named in front of its place (once; a command-line place such as
+    /// `--inject` is left as it is).
+    pub fn in_file(self, source_name: &str) -> ConfigError {
+        let named = |place: String| {
+            if place.starts_with("--") || place.starts_with(source_name) {
+                place
+            } else {
+                format!("{source_name}: {place}")
+            }
+        };
+        match self {
+            ConfigError::Invalid { place, message } => ConfigError::Invalid {
+                place: named(place),
+                message,
+            },
+            ConfigError::NoSuchNode {
+                place,
+                node,
+                n_nodes,
+            } => ConfigError::NoSuchNode {
+                place: named(place),
+                node,
+                n_nodes,
+            },
+            ConfigError::NotAnAmbAxis {
+                place,
+                axis,
+                text,
+                amb_axes,
+            } => ConfigError::NotAnAmbAxis {
+                place: named(place),
+                axis,
+                text,
+                amb_axes,
+            },
+            ConfigError::UnknownSignalKind { place, kind } => ConfigError::UnknownSignalKind {
+                place: named(place),
+                kind,
+            },
+            other => other,
+        }
+    }
+}
+
+/// A number of the rig file as a person writes it: `1e308`, not 309 digits.
+pub(crate) fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-5..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// `z1, z4`.
@@ -127,22 +188,7 @@ pub fn parse(text: &str, source_name: &str) -> Result<RigConfig, ConfigError> {
             message: e.message().trim().replace("unknown field", "unknown key"),
         }
     })?;
-    let rig = build_rig(&file).map_err(|e| match e {
-        ConfigError::Invalid { place, message } => ConfigError::Invalid {
-            place: format!("{source_name}: {place}"),
-            message,
-        },
-        ConfigError::NoSuchNode {
-            place,
-            node,
-            n_nodes,
-        } => ConfigError::NoSuchNode {
-            place: format!("{source_name}: {place}"),
-            node,
-            n_nodes,
-        },
-        other => other,
-    })?;
+    let rig = build_rig(&file).map_err(|e| e.in_file(source_name))?;
     Ok(RigConfig {
         source_name: source_name.to_string(),
         text: text.to_string(),

@@ -5,7 +5,9 @@ pub mod test_signal;
 mod unbalance;
 
 pub use noise::{Noise, force_intensity};
-pub use test_signal::{InjectionSettings, SignalKind, TestSignal};
+pub use test_signal::{
+    InjectionSettings, MAX_LEVEL_PERCENT, MAX_LINES, MAX_PERIOD_SAMPLES, SignalKind, TestSignal,
+};
 pub use unbalance::{Unbalance, unbalance_forces};
 
 use serde::{Deserialize, Serialize};

@@ -37,15 +37,24 @@ impl SignalKind {
     }
 }
 
+/// The longest test-signal period (samples): 2^22, 7 minutes at 10 kHz.
+pub const MAX_PERIOD_SAMPLES: usize = 1 << 22;
+
+/// The most lines of one test signal.
+pub const MAX_LINES: usize = 5000;
+
+/// The largest test-signal level (% of the RMS unbalance vibration).
+pub const MAX_LEVEL_PERCENT: f64 = 1000.0;
+
 /// Settings of the injection.
 ///
 /// | name | default | unit | range |
 /// |---|---|---|---|
 /// | `axes` | z1, z4 (the rig's z axes) | - | AMB axes |
 /// | `signal` | multisine | - | multisine, noise, prbs |
-/// | `level_percent` | 10 | % of the RMS unbalance vibration at the axis | > 0 |
+/// | `level_percent` | 10 | % of the RMS unbalance vibration at the axis | > 0, <= 1000 |
 /// | `spacing_hz` | 5 | Hz (line spacing; the period is 1/spacing) | > 0, rate/spacing whole |
-/// | `max_hz` | 500 | Hz | > spacing |
+/// | `max_hz` | 500 | Hz | > spacing, < rate / 2 |
 /// | `flat_below_hz` | 40 | Hz (above it the amplitude follows 1/|displacement response|) | >= 0 |
 /// | `seed` | 1 | - | phases of `noise` |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,6 +106,42 @@ impl InjectionSettings {
         Ok(n.round() as usize)
     }
 
+    /// Check the settings for a sample rate: every line below the Nyquist frequency, a period of
+    /// at most [`MAX_PERIOD_SAMPLES`] samples and at most [`MAX_LINES`] lines.
+    ///
+    /// # Errors
+    /// As [`InjectionSettings::validate`]; [`ExcitationError::Invalid`] naming the key, its value
+    /// and the rate.
+    pub fn validate_at(&self, rate_hz: f64) -> Result<(), ExcitationError> {
+        self.validate()?;
+        let bad = |m: String| Err(ExcitationError::Invalid(format!("injection: {m}")));
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return bad(format!("sample rate {rate_hz} Hz must be positive"));
+        }
+        let nyquist = rate_hz / 2.0;
+        if self.max_hz >= nyquist {
+            return bad(format!(
+                "max_hz = {} Hz is not below the Nyquist frequency {nyquist} Hz of the sample rate {rate_hz} Hz: lines there cannot be sampled (they alias, and the command to reach the level grows without bound); give max_hz < {nyquist}",
+                self.max_hz
+            ));
+        }
+        let period = rate_hz / self.spacing_hz;
+        if period > MAX_PERIOD_SAMPLES as f64 {
+            return bad(format!(
+                "spacing_hz = {} Hz at {rate_hz} Hz gives a period of {period:.0} samples, more than {MAX_PERIOD_SAMPLES}; give a larger spacing_hz",
+                self.spacing_hz
+            ));
+        }
+        let lines = self.max_hz / self.spacing_hz;
+        if lines > MAX_LINES as f64 {
+            return bad(format!(
+                "max_hz = {} Hz with spacing_hz = {} Hz gives {lines:.0} lines, more than {MAX_LINES}",
+                self.max_hz, self.spacing_hz
+            ));
+        }
+        Ok(())
+    }
+
     /// Check the settings.
     ///
     /// # Errors
@@ -112,9 +157,12 @@ impl InjectionSettings {
                 return Err(ExcitationError::DuplicateInjectionAxis(*a));
             }
         }
-        if !(self.level_percent.is_finite() && self.level_percent > 0.0) {
+        if !(self.level_percent.is_finite()
+            && self.level_percent > 0.0
+            && self.level_percent <= MAX_LEVEL_PERCENT)
+        {
             return bad(format!(
-                "level_percent = {} must be positive",
+                "level_percent = {} must be positive and at most {MAX_LEVEL_PERCENT} (% of the unbalance vibration)",
                 self.level_percent
             ));
         }

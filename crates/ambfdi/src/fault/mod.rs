@@ -263,9 +263,27 @@ impl Fault {
 /// Apply faults to a copy of a rig.
 ///
 /// # Errors
+/// [`FaultError::Invalid`] for two faults of one kind at one location (the second would silently
+/// replace the first);
 /// [`FaultError::NotAnAmbAxis`], [`FaultError::NoSuchElement`] or [`FaultError::NoDisc`] for a
 /// location the rig lacks; [`FaultError::Invalid`] for a non-physical value.
 pub fn apply(rig: &Rig, faults: &[Fault]) -> Result<Rig, FaultError> {
+    for (i, f) in faults.iter().enumerate() {
+        if let Some(g) = faults[..i]
+            .iter()
+            .find(|g| g.kind == f.kind && g.location == f.location)
+        {
+            return Err(FaultError::Invalid {
+                fault: f.to_grammar(),
+                reason: format!(
+                    "{} already sets the {} at {}: give one value per location",
+                    g.to_grammar(),
+                    f.kind.words(),
+                    f.location
+                ),
+            });
+        }
+    }
     let mut out = rig.clone();
     for f in faults {
         let invalid = |reason: String| FaultError::Invalid {

@@ -18,8 +18,9 @@ pub use measurement::MeasurementSet;
 pub use network::{CorrRef, NetworkKind, NetworkSpec, paper_name, paper_networks};
 pub use structure::DescriptorForm;
 pub use training::{
-    TrainedNetwork, TrainingReport, TrainingSet, TrainingSettings, analytic_correlations,
-    correlation_set, generate_training_set, input_scale, msd_percent, train_networks,
+    MAX_TRAINING_SAMPLES, TrainedNetwork, TrainingReport, TrainingSet, TrainingSettings,
+    analytic_correlations, correlation_set, generate_training_set, input_scale, msd_percent,
+    train_networks,
 };
 
 use crate::analysis::AnalysisError;

@@ -104,6 +104,9 @@ impl Default for TrainingSettings {
     }
 }
 
+/// The most training samples: each is a Lyapunov solve of the closed loop.
+pub const MAX_TRAINING_SAMPLES: usize = 100_000;
+
 impl TrainingSettings {
     /// Check the settings.
     ///
@@ -113,6 +116,18 @@ impl TrainingSettings {
         let bad = |m: String| Err(ResidualError::Settings(m));
         if self.samples < 10 {
             return bad(format!("samples = {} must be at least 10", self.samples));
+        }
+        if self.validation_samples > MAX_TRAINING_SAMPLES {
+            return bad(format!(
+                "validation_samples = {} is more than {MAX_TRAINING_SAMPLES}",
+                self.validation_samples
+            ));
+        }
+        if self.samples > MAX_TRAINING_SAMPLES {
+            return bad(format!(
+                "samples = {} is more than {MAX_TRAINING_SAMPLES}",
+                self.samples
+            ));
         }
         let range = |name: &str, r: [f64; 2]| -> Result<(), ResidualError> {
             if !(r[0].is_finite() && r[1].is_finite() && r[0] >= 0.0 && r[0] <= r[1]) {

@@ -19,12 +19,16 @@ use crate::fault::{Fault, apply, format_faults, parse_fault};
 use crate::rig::Rig;
 use crate::simulation::View;
 
+/// The most windows per case: 21 cases of `windows` simulated windows of 4 s each (200 windows
+/// are about 5 hours of simulated signal).
+pub const MAX_WINDOWS: usize = 200;
+
 /// Settings of the study.
 ///
 /// | name | default | unit | range |
 /// |---|---|---|---|
 /// | `seed` | 1 | - | any |
-/// | `windows` | 8 | - | >= 2 |
+/// | `windows` | 8 | - | 2..=[`MAX_WINDOWS`] |
 /// | `window_s` | 4 | s | > 0 |
 /// | `noise_percent` | 30 | % | >= 0 (Tables 4-5) |
 /// | `view` | true | - | the paper's |
@@ -156,6 +160,12 @@ pub fn run_study(
     settings: &StudySettings,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<StudyResult, DiagnosisError> {
+    if !(2..=MAX_WINDOWS).contains(&settings.windows) {
+        return Err(DiagnosisError::Settings(format!(
+            "windows = {}: the study takes 2 to {MAX_WINDOWS} windows per case",
+            settings.windows
+        )));
+    }
     let mut ds = detector_settings.clone();
     ds.training.seed = settings.seed;
     ds.training.network.lm.seed = settings.seed;
