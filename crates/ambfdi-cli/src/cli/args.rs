@@ -48,6 +48,10 @@ pub struct BenchArgs {
     /// Shorter runs (skips the dense 1600-state eigen-solve and the 1000-state Lyapunov solve).
     #[arg(long)]
     pub quick: bool,
+    /// Not taken: bench measures fixed workloads on the embedded reference rig, so that its
+    /// figures compare across machines (an error says so).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 /// `ambfdi report`.
@@ -85,12 +89,13 @@ pub struct TrainArgs {
     /// Seed of the training set, the restarts and the calibration records.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Number of training samples.
+    /// Number of training samples (10 to 100000).
     #[arg(long)]
-    pub samples: Option<usize>,
+    pub samples: Option<u64>,
     #[command(flatten)]
     pub inject: InjectArgs,
-    /// Output detector file (JSON).
+    /// Output detector file (JSON); `-` writes it to standard output (the summary then goes to
+    /// standard error).
     #[arg(long, value_name = "detector.json")]
     pub out: std::path::PathBuf,
     /// Print the summary as JSON.
@@ -144,9 +149,13 @@ pub struct ReproduceArgs {
     /// Master seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Windows per case.
+    /// Windows per case (2 to 200).
     #[arg(long, default_value_t = 8)]
     pub windows: usize,
+    /// Not taken: the study compares with the paper's published values, which belong to the
+    /// embedded reference rig (an error says so).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     /// Print the machine-readable form.
     #[arg(long)]
     pub json: bool,
@@ -182,31 +191,21 @@ pub struct CovarianceArgs {
 pub struct SimulateArgs {
     #[command(flatten)]
     pub config: ConfigArg,
-    /// Duration (s).
-    #[arg(
-        long,
-        allow_negative_numbers = true,
-        default_value_t = 4.0,
-        value_name = "S"
-    )]
-    pub duration: f64,
-    /// Sample rate (Hz).
-    #[arg(
-        long,
-        allow_negative_numbers = true,
-        default_value_t = 10000.0,
-        value_name = "HZ"
-    )]
-    pub rate: f64,
+    /// Duration (s); the rig file's [simulation] duration_s, else 4.
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Sample rate (Hz); the rig file's [simulation] rate_hz, else 10000.
+    #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
+    pub rate: Option<f64>,
     /// Noise level (%).
     #[arg(long, allow_negative_numbers = true, value_name = "PCT")]
     pub noise: Option<f64>,
     /// Speed (rpm).
     #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
     pub speed: Option<f64>,
-    /// Seed of the random generator.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of the random generator; the rig file's [simulation] seed, else 1.
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// `all`, or a comma-separated list of state labels (default: y, z at every node, bearing
     /// velocities, controller states).
     #[arg(long, value_name = "all|LIST")]
@@ -219,9 +218,13 @@ pub struct SimulateArgs {
     pub faults: Vec<String>,
     #[command(flatten)]
     pub inject: InjectArgs,
-    /// Output CSV file (a `.meta.json` sidecar is written beside it).
+    /// Output CSV file (a `.meta.json` sidecar is written beside it); `-` streams the CSV to
+    /// standard output (no sidecar).
     #[arg(long, value_name = "F.csv")]
     pub out: std::path::PathBuf,
+    /// Write a CSV file larger than 2 GiB (estimated from duration, rate and channels).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `ambfdi correlate`.
@@ -250,6 +253,9 @@ pub struct CorrelateArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Not taken: correlate reads only the record, and no rig is involved (an error says so).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
 }
 
 /// Test-signal injection options (active diagnosis, beyond the paper).
@@ -275,9 +281,14 @@ pub struct ConfigArg {
 /// `ambfdi rig`.
 #[derive(Debug, Args)]
 pub struct RigArgs {
-    /// `default` prints the embedded rig file; `check` parses a rig file and summarises it.
+    /// `default` prints the embedded rig file; `check` builds a rig file as `simulate` and
+    /// `train` do (faults, closed loop and its stability over the training speeds, test signals,
+    /// detector tables) and summarises it.
     #[arg(value_parser = ["default", "check"])]
     pub action: String,
+    /// The rig file to check (or give it with --config).
+    #[arg(value_name = "FILE")]
+    pub file: Option<PathBuf>,
     #[command(flatten)]
     pub config: ConfigArg,
 }
@@ -293,7 +304,7 @@ pub struct ModelArgs {
     /// Print JSON instead of a readable summary.
     #[arg(long)]
     pub json: bool,
-    /// Write the matrices (M, C, K, G, A, B) as JSON to this file.
+    /// Write the matrices (M, C, K, G, A, B) as JSON to this file (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub export: Option<PathBuf>,
 }

@@ -67,6 +67,11 @@ fn best<F: FnMut() -> Result<()>>(reps: usize, mut f: F) -> Result<f64> {
 }
 
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
+    super::guard::no_config(
+        "bench",
+        a.config.as_deref(),
+        "it measures fixed workloads on the embedded reference rig, so that its figures compare across machines; time your rig with `model`, `train` or `simulate` instead",
+    )?;
     let reference = config::parse(DEFAULT_RIG, "reference")?;
     let rig = reference.rig.clone();
     println!(

@@ -6,9 +6,12 @@ use anyhow::{Context, Result, bail};
 use serde_json::json;
 
 use super::args::{DetectArgs, EquationsArgs, TrainArgs};
+use super::guard;
 use super::model::load;
 use super::output::{diagnosis_json, json_text};
 use super::progress::bar;
+use super::rig_check::{check_tables, check_training};
+use super::signals::config_inputs;
 use super::signals::view_arg;
 use ambfdi::bearing::AxisId;
 use ambfdi::diagnosis::{Detector, Stage, diagnose, train_detector};
@@ -17,18 +20,28 @@ use ambfdi::residual::{AxisEquations, MeasurementSet, Status, paper_networks, qu
 use ambfdi::simulation::View;
 
 pub fn train_cmd(a: TrainArgs) -> Result<()> {
+    let stream = ambfdi::record::is_stdout(&a.out);
+    if stream && a.json {
+        bail!(
+            "--out - and --json both write to standard output; give --out a file, or leave out --json"
+        );
+    }
+    guard::output_file("--out", &a.out, true, &config_inputs(&a.config))?;
     let cfg = load(&a.config)?;
-    let mut s = ambfdi::config::detector_settings(&cfg)?;
+    let mut s = check_tables(&cfg)?;
     if let Some(seed) = a.seed {
         s.training.seed = seed;
         s.training.network.lm.seed = seed;
         s.calibration.seed = seed;
     }
     if let Some(n) = a.samples {
-        if n < 10 {
-            bail!("--samples {n}: at least 10 training samples are needed");
+        let max = ambfdi::residual::MAX_TRAINING_SAMPLES as u64;
+        if !(10..=max).contains(&n) {
+            bail!(
+                "--samples {n}: give 10 to {max} training samples (each is a Lyapunov solve of the closed loop)"
+            );
         }
-        s.training.samples = n;
+        s.training.samples = n as usize;
     }
     if !a.inject.inject.is_empty() || a.inject.inject_level.is_some() {
         s.injection =
@@ -37,51 +50,75 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
             bail!("--inject-level needs --inject AXES or an [injection] table in the rig file");
         }
     }
+    // Everything training builds before its first sample: a rig file `rig check` calls valid is
+    // one this accepts, and the reverse.
+    check_training(&cfg, &s)?;
     let total = (s.training.samples + s.training.validation_samples) as u64 + 3;
     let pb = bar(total, "train");
     let t0 = std::time::Instant::now();
     let d = train_detector(&cfg.rig, &s, &|stage| {
         let _ = stage == Stage::Samples;
         pb.inc(1);
-    })?;
+    })
+    .with_context(|| cfg.source_name.clone())?;
     pb.finish_and_clear();
     let seconds = t0.elapsed().as_secs_f64();
     write_atomic(&a.out, d.to_json().as_bytes())
         .with_context(|| format!("writing {}", a.out.display()))?;
     if a.json {
-        let v = json!({
-            "detector": a.out.display().to_string(),
-            "networks": d.networks.iter().map(|n| json!({
-                "name": n.spec.name,
-                "inputs": n.spec.inputs.iter().map(|c| c.to_string()).collect::<Vec<_>>(),
-                "output": n.spec.output.to_string(),
-                "mse": n.report.mse,
-                "iterations": n.report.iterations,
-                "termination": n.report.termination,
-                "validation_msd_percent": n.report.validation_msd_percent,
-                "linear_validation_msd_percent": n.report.linear_validation_msd_percent,
-                "threshold_percent": d.calibration.thresholds.get(&n.spec.name),
-            })).collect::<Vec<_>>(),
-        });
-        print!("{}", json_text(&v));
-        eprintln!("trained in {seconds:.2} s");
-        return Ok(());
+        print!("{}", json_text(&train_json(&d, &a.out)));
+    } else if stream {
+        eprint!("{}", train_summary(&d, &a.out));
+    } else {
+        print!("{}", train_summary(&d, &a.out));
     }
-    println!(
+    eprintln!("trained in {seconds:.2} s");
+    Ok(())
+}
+
+/// The trained networks as JSON.
+fn train_json(d: &Detector, out: &Path) -> serde_json::Value {
+    json!({
+        "detector": out.display().to_string(),
+        "networks": d.networks.iter().map(|n| json!({
+            "name": n.spec.name,
+            "inputs": n.spec.inputs.iter().map(|c| c.to_string()).collect::<Vec<_>>(),
+            "output": n.spec.output.to_string(),
+            "mse": n.report.mse,
+            "iterations": n.report.iterations,
+            "termination": n.report.termination,
+            "validation_msd_percent": n.report.validation_msd_percent,
+            "linear_validation_msd_percent": n.report.linear_validation_msd_percent,
+            "threshold_percent": d.calibration.thresholds.get(&n.spec.name),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The trained networks and signatures as text.
+fn train_summary(d: &Detector, out: &Path) -> String {
+    use std::fmt::Write as _;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
         "trained {} networks on {} analytic samples of the healthy {} (seed {}); wrote {}",
         d.networks.len(),
         d.training.samples,
         d.rig_name,
         d.training.seed,
-        a.out.display()
+        if ambfdi::record::is_stdout(out) {
+            "the detector to standard output".to_string()
+        } else {
+            out.display().to_string()
+        }
     );
-    eprintln!("trained in {seconds:.2} s");
-    println!(
+    let _ = writeln!(
+        t,
         "{:<6} {:>10} {:>5} {:<15} {:>10} {:>10} {:>9}  inputs -> output",
         "net", "norm. MSE", "iter", "termination", "held-out%", "linear%", "thresh%"
     );
     for n in &d.networks {
-        println!(
+        let _ = writeln!(
+            t,
             "{:<6} {:>10.3e} {:>5} {:<15} {:>10.4} {:>10.2e} {:>9.3}  {} -> {}",
             n.spec.name,
             n.report.mse,
@@ -103,13 +140,17 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
             n.spec.output
         );
     }
-    for t in &d.signatures {
-        let kinds: Vec<&str> = t.invisible_kinds().iter().map(|k| k.name()).collect();
-        println!(
+    for sig in &d.signatures {
+        let kinds: Vec<&str> = sig.invisible_kinds().iter().map(|k| k.name()).collect();
+        let _ = writeln!(
+            t,
             "{} view: {} of {} candidate faults have a signature; invisible kinds: {}",
-            t.view.name(),
-            t.entries.iter().filter(|e| !e.responds.is_empty()).count(),
-            t.entries.len(),
+            sig.view.name(),
+            sig.entries
+                .iter()
+                .filter(|e| !e.responds.is_empty())
+                .count(),
+            sig.entries.len(),
             if kinds.is_empty() {
                 "none".to_string()
             } else {
@@ -117,12 +158,15 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
             }
         );
     }
-    Ok(())
+    t
 }
 
 pub fn equations_cmd(a: EquationsArgs) -> Result<()> {
     let cfg = load(&a.config)?;
-    let cl = cfg.rig.closed_loop()?;
+    let cl = cfg
+        .rig
+        .closed_loop()
+        .with_context(|| cfg.source_name.clone())?;
     let s = ambfdi::config::detector_settings(&cfg)?;
     let ms = MeasurementSet::default_for(&cl, &s.measured_extra);
     let axes: Vec<AxisId> = match &a.axis {

@@ -3,10 +3,13 @@
 mod args;
 mod bench;
 mod detector;
+mod guard;
+mod interrupt;
 mod model;
 mod output;
 mod progress;
 mod report;
+mod rig_check;
 mod signals;
 mod study;
 
@@ -23,20 +26,71 @@ pub fn main() -> std::process::ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    match run() {
+    interrupt::install();
+    // `print!` panics when standard output fails (a full disk, a closed descriptor): that one
+    // panic is an error of the run, reported like any other, not a crash.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if stdout_failure(info.payload()).is_none() {
+            default_hook(info);
+        }
+    }));
+    let res = match std::panic::catch_unwind(run) {
+        Ok(r) => r.and_then(|()| flush_stdout()),
+        Err(payload) => match stdout_failure(payload.as_ref()) {
+            Some(m) => Err(anyhow::anyhow!(m)),
+            None => std::panic::resume_unwind(payload),
+        },
+    };
+    match res {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             std::process::ExitCode::from(2)
         }
     }
+}
+
+/// The message of a panic of `print!` on a failed standard output.
+fn stdout_failure(payload: &(dyn std::any::Any + Send)) -> Option<String> {
+    let text = payload
+        .downcast_ref::<String>()
+        .map(|s| s.as_str())
+        .or_else(|| payload.downcast_ref::<&str>().copied())?;
+    text.strip_prefix("failed printing to stdout: ")
+        .map(|e| format!("cannot write to standard output: {e}"))
+}
+
+fn flush_stdout() -> Result<()> {
+    use std::io::Write;
+    std::io::stdout()
+        .flush()
+        .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))
+}
+
+/// An error and its causes, each said once: a cause already in the text is left out, and one
+/// that repeats the text so far replaces it.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if c.is_empty() || out.contains(&c) {
+            continue;
+        }
+        if out.is_empty() || c.contains(&out) {
+            out = c;
+        } else {
+            out = format!("{out}: {c}");
+        }
+    }
+    out
 }
 
 /// Parse the command line and run the subcommand.
 pub fn run() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Rig(a) => model::rig(a),
+        Command::Rig(a) => rig_check::rig(a),
         Command::Model(a) => model::model(a),
         Command::Campbell(a) => model::campbell(a),
         Command::Covariance(a) => signals::covariance_cmd(a),
@@ -48,5 +102,27 @@ pub fn run() -> Result<()> {
         Command::Reproduce(a) => study::reproduce_cmd(a),
         Command::Bench(a) => bench::bench_cmd(a),
         Command::Report(a) => report::report_cmd(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_text;
+
+    #[test]
+    fn each_cause_is_said_once() {
+        let source = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file (os error 2)");
+        let e = anyhow::Error::new(ambfdi::config::ConfigError::Io {
+            path: "x.toml".into(),
+            source,
+        });
+        assert_eq!(
+            error_text(&e),
+            "cannot read rig file x.toml: No such file (os error 2)"
+        );
+        let e = anyhow::anyhow!("x.toml: [[bearing]] entry 2: bad").context("x.toml");
+        assert_eq!(error_text(&e), "x.toml: [[bearing]] entry 2: bad");
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_text(&e), "outer: inner");
     }
 }

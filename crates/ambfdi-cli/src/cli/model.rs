@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use serde_json::json;
 
-use super::args::{CampbellArgs, ConfigArg, ModelArgs, RigArgs};
+use super::args::{CampbellArgs, ConfigArg, ModelArgs};
 use super::output::{json_text, rows};
 use ambfdi::analysis::{self, ModalSettings, Whirl};
 use ambfdi::bearing::Bearing;
@@ -13,7 +13,32 @@ use ambfdi::rig::rpm_to_rad_s;
 
 /// Load the rig file named by `--config` (or the default).
 pub fn load(c: &ConfigArg) -> Result<RigConfig> {
-    Ok(config::load(c.config.as_deref())?)
+    load_path(c.config.as_deref())
+}
+
+/// A closed loop of more states than this takes seconds to build and analyse: say so.
+const SLOW_STATES: usize = 600;
+
+/// Load a rig file (or the default), saying on stderr when its model is large.
+pub fn load_path(path: Option<&std::path::Path>) -> Result<RigConfig> {
+    let cfg = config::load(path)?;
+    let r = &cfg.rig;
+    let states = 8 * r.rotor.n_nodes()
+        + r.bearings
+            .iter()
+            .map(|b| match b {
+                Bearing::Magnetic(m) => 2 * m.controller.order(),
+                Bearing::Linear(_) => 0,
+            })
+            .sum::<usize>();
+    if states > SLOW_STATES {
+        eprintln!(
+            "note: {}: a closed loop of {states} states ({} shaft elements); building and analysing it takes a while",
+            cfg.source_name,
+            r.rotor.elements.len()
+        );
+    }
+    Ok(cfg)
 }
 
 /// Check a CLI speed.
@@ -25,36 +50,22 @@ pub fn speed_arg(speed: Option<f64>, default_rad_s: f64) -> Result<f64> {
     }
 }
 
-pub fn rig(a: RigArgs) -> Result<()> {
-    match a.action.as_str() {
-        "default" => {
-            print!("{}", config::DEFAULT_RIG);
-            Ok(())
-        }
-        _ => {
-            let cfg = load(&a.config)?;
-            let r = &cfg.rig;
-            println!("{}: {}", cfg.source_name, r.name);
-            println!(
-                "  {} nodes, {} elements, {} discs, {} bearings ({} AMB axes), {:.6} kg",
-                r.rotor.n_nodes(),
-                r.rotor.elements.len(),
-                r.rotor.discs.len(),
-                r.bearings.len(),
-                r.amb_axes().len(),
-                r.rotor.total_mass()
-            );
-            println!("  speed {} rpm", r.speed_rpm());
-            println!("  the rig file is valid");
-            Ok(())
-        }
-    }
-}
-
 pub fn model(a: ModelArgs) -> Result<()> {
+    if let Some(path) = &a.export {
+        let inputs: Vec<(&str, &std::path::Path)> = a
+            .config
+            .config
+            .iter()
+            .map(|c| ("--config", c.as_path()))
+            .collect();
+        super::guard::output_file("--export", path, true, &inputs)?;
+    }
     let cfg = load(&a.config)?;
     let speed = speed_arg(a.speed, cfg.rig.speed)?;
-    let cl = cfg.rig.closed_loop_at(speed)?;
+    let cl = cfg
+        .rig
+        .closed_loop_at(speed)
+        .with_context(|| cfg.source_name.clone())?;
     if let Some(path) = &a.export {
         let v = json!({
             "speed_rpm": ambfdi::rig::rad_s_to_rpm(speed),
@@ -69,8 +80,12 @@ pub fn model(a: ModelArgs) -> Result<()> {
         });
         write_atomic(path, json_text(&v).as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
+        if ambfdi::record::is_stdout(path) {
+            return Ok(());
+        }
     }
-    let m = analysis::modal_analysis(&cl, &ModalSettings::default())?;
+    let m = analysis::modal_analysis(&cl, &ModalSettings::default())
+        .with_context(|| cfg.source_name.clone())?;
     if a.json {
         let v = json!({
             "speed_rpm": m.speed_rpm,

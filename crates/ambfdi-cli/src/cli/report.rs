@@ -143,6 +143,7 @@ pub fn study_report(cfg: &RigConfig, result: &StudyResult, out: &Path) -> Result
 }
 
 pub fn report_cmd(a: ReportArgs) -> Result<()> {
+    super::guard::output_dir("--out", &a.out, &[])?;
     let view = view_option(&a.view)?;
     if a.window.is_some() && a.data.is_none() {
         bail!("--window applies to the record of --data, and there is none");

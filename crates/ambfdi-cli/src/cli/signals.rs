@@ -6,14 +6,16 @@ use anyhow::{Context, Result, bail};
 use serde_json::json;
 
 use super::args::{CorrelateArgs, CovarianceArgs, SimulateArgs};
+use super::guard;
 use super::model::{load, speed_arg};
 use super::output::{json_f64, json_text, rows};
 use super::progress::bar;
-use ambfdi::analysis::covariance;
+use super::rig_check::{check_tables, faulty_rig, stable_loop};
+use ambfdi::analysis::{InjectionDesign, covariance};
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
 use ambfdi::record::{
-    CsvWriter, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
+    CsvWriter, SampleInfo, is_stdout, metadata_path, read_header, read_samples, write_atomic,
 };
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
@@ -41,8 +43,8 @@ pub fn view_arg(s: &str) -> Result<View> {
 pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
     let cfg = load(&a.config)?;
     let rig = overridden_rig(&cfg, a.speed, a.noise)?;
-    let cl = rig.closed_loop()?;
-    let c = covariance(&cl, &rig.excitation)?;
+    let cl = stable_loop(&cfg, &rig, "the closed loop")?;
+    let c = covariance(&cl, &rig.excitation).with_context(|| cfg.source_name.clone())?;
     if a.json {
         let v = json!({
             "speed_rpm": rig.speed_rpm(),
@@ -118,31 +120,15 @@ pub fn sample_count(duration: f64, rate: f64) -> Result<u64> {
     Ok(n as u64)
 }
 
-pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
-    let cfg = load(&a.config)?;
-    let base = overridden_rig(&cfg, a.speed, a.noise)?;
-    let mut faults = ambfdi::config::faults(&cfg)?;
-    for f in &a.faults {
-        faults.extend(ambfdi::fault::parse_fault(f)?);
-    }
-    let rig = ambfdi::fault::apply(&base, &faults)?;
-    let view = view_arg(&a.view)?;
-    let n = sample_count(a.duration, a.rate)?;
-    let cl = rig.closed_loop()?;
-    let injection =
-        ambfdi::config::injection_settings(&cfg, &a.inject.inject, a.inject.inject_level)?;
-    // The test signals are fixed hardware: designed on the healthy loop, injected into the rig as it is.
-    let design = match &injection {
-        Some(s) => Some(ambfdi::analysis::design_injection(
-            &base.closed_loop()?,
-            &base.excitation,
-            s,
-            a.rate,
-        )?),
-        None => None,
-    };
-    let mut labels = channel_labels(a.channels.as_deref(), &cl);
-    if let (Some(d), None) = (&design, a.channels.as_deref()) {
+/// The channels `simulate` writes: `--channels` (or the default ones) and, with test signals and
+/// no `--channels`, the commands, coil currents and test signals of the AMB axes.
+pub fn simulation_labels(
+    spec: Option<&str>,
+    cl: &ambfdi::closed_loop::ClosedLoop,
+    design: Option<&InjectionDesign>,
+) -> Vec<String> {
+    let mut labels = channel_labels(spec, cl);
+    if let (Some(d), None) = (design, spec) {
         for ax in cl.axes() {
             labels.push(ChannelKind::Command.label(ax.id));
             labels.push(ChannelKind::CoilCurrent.label(ax.id));
@@ -151,49 +137,85 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
             labels.push(ChannelKind::TestSignal.label(s.axis));
         }
     }
+    labels
+}
+
+/// The inputs of a run that reads a rig file, for the outputs' checks.
+pub fn config_inputs(c: &super::args::ConfigArg) -> Vec<(&'static str, &Path)> {
+    c.config.iter().map(|p| ("--config", p.as_path())).collect()
+}
+
+pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
+    let inputs = config_inputs(&a.config);
+    let stream = is_stdout(&a.out);
+    guard::output_file("--out", &a.out, true, &inputs)?;
+    if !stream {
+        guard::output_file(
+            "--out (its sidecar)",
+            &metadata_path(&a.out),
+            false,
+            &inputs,
+        )?;
+    }
+    let cfg = load(&a.config)?;
+    check_tables(&cfg)?;
+    let sim = ambfdi::config::simulation_defaults(&cfg)?;
+    let (rate, seed) = (a.rate.unwrap_or(sim.rate_hz), a.seed.unwrap_or(sim.seed));
+    let n = sample_count(a.duration.unwrap_or(sim.duration_s), rate)?;
+    let base = overridden_rig(&cfg, a.speed, a.noise)?;
+    let (faults, rig) = faulty_rig(&cfg, &base, &a.faults)?;
+    let view = view_arg(&a.view)?;
+    let cl = stable_loop(&cfg, &rig, "the closed loop of the simulated rig")?;
+    let injection =
+        ambfdi::config::injection_settings(&cfg, &a.inject.inject, a.inject.inject_level)?;
+    // The test signals are fixed hardware: designed on the healthy loop, injected into the rig as it is.
+    let design = match &injection {
+        Some(s) => Some(
+            ambfdi::analysis::design_injection(
+                &stable_loop(&cfg, &base, "the healthy closed loop")?,
+                &base.excitation,
+                s,
+                rate,
+            )
+            .with_context(|| format!("{}: [injection] at --rate {rate} Hz", cfg.source_name))?,
+        ),
+        None => None,
+    };
+    let labels = simulation_labels(a.channels.as_deref(), &cl, design.as_ref());
+    guard::output_size(n, labels.len(), rate, a.force)?;
     let signals = design
         .as_ref()
         .map(|d| d.signals.clone())
         .unwrap_or_default();
-    let plan =
-        SimulationPlan::with_injection(&cl, &rig.excitation, &labels, view, a.rate, &signals)?;
+    let plan = SimulationPlan::with_injection(&cl, &rig.excitation, &labels, view, rate, &signals)?;
     if let Some(d) = &design {
-        for (i, s) in d.signals.iter().enumerate() {
-            eprintln!(
-                "injection {}: {:?} on {} lines, +{:.3} um RMS on {:.3} um of unbalance vibration ({} %), command {:.1} mV RMS, coil current {:.1} mA RMS",
-                s.axis,
-                d.settings.signal,
-                s.bins.len(),
-                1e6 * d.added_rms_total[i],
-                1e6 * d.unbalance_rms[i],
-                d.settings.level_percent,
-                1e3 * d.command_rms[i],
-                1e3 * d.current_rms[i]
-            );
-        }
+        print_injection(d);
     }
     let mut csv = CsvWriter::create(&a.out, &labels)?;
     let pb = bar(n, "simulate");
-    run(
-        &plan,
-        RunOptions {
-            seed: a.seed,
-            n_samples: n,
-            stationary_start: true,
-        },
-        &mut csv,
-        &mut |k| pb.set_position(k),
-    )?;
+    let options = RunOptions {
+        seed,
+        n_samples: n,
+        stationary_start: true,
+    };
+    run(&plan, options, &mut csv, &mut |k| pb.set_position(k))?;
     pb.finish_and_clear();
     csv.finish()?;
+    if stream {
+        eprintln!(
+            "wrote {n} samples at {rate} Hz, {} channels, seed {seed} to standard output (no sidecar)",
+            labels.len()
+        );
+        return Ok(());
+    }
     let meta = json!({
         "tool": "ambfdi",
         "version": env!("CARGO_PKG_VERSION"),
         "data": a.out.file_name().map(|f| f.to_string_lossy().into_owned()),
-        "rate_hz": a.rate,
+        "rate_hz": rate,
         "samples": n,
-        "duration_s": n as f64 / a.rate,
-        "seed": a.seed,
+        "duration_s": n as f64 / rate,
+        "seed": seed,
         "generator": "Xoshiro256++ (rand seed_from_u64), standard normals by ziggurat (rand_distr)",
         "view": view.name(),
         "channels": labels,
@@ -222,12 +244,29 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         "wrote {} ({} samples at {} Hz, {} channels, seed {}) and {}",
         a.out.display(),
         n,
-        a.rate,
+        rate,
         labels.len(),
-        a.seed,
+        seed,
         metadata_path(&a.out).display()
     );
     Ok(())
+}
+
+/// The test signals' sizes, on stderr.
+fn print_injection(d: &InjectionDesign) {
+    for (i, s) in d.signals.iter().enumerate() {
+        eprintln!(
+            "injection {}: {:?} on {} lines, +{:.3} um RMS on {:.3} um of unbalance vibration ({} %), command {:.1} mV RMS, coil current {:.1} mA RMS",
+            s.axis,
+            d.settings.signal,
+            s.bins.len(),
+            1e6 * d.added_rms_total[i],
+            1e6 * d.unbalance_rms[i],
+            d.settings.level_percent,
+            1e3 * d.command_rms[i],
+            1e3 * d.current_rms[i]
+        );
+    }
 }
 
 /// Keeps the selected channels of every sample of a window for lagged correlations.
@@ -248,6 +287,11 @@ impl SampleSink for WindowBuffer {
 }
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
+    guard::no_config(
+        "correlate",
+        a.config.as_deref(),
+        "it reads only the record's columns, and no rig is involved",
+    )?;
     let path: &Path = &a.data;
     let header = read_header(path)?.labels;
     let labels: Vec<String> = match a.channels.as_deref() {

@@ -9,7 +9,7 @@ use super::progress::bar;
 use crate::report::{study_markdown, study_table_text};
 use ambfdi::config;
 use ambfdi::record::write_atomic;
-use ambfdi::study::{CaseResult, StudySettings, run_study};
+use ambfdi::study::{CaseResult, MAX_WINDOWS, StudySettings, run_study};
 
 fn row_json(r: &CaseResult) -> serde_json::Value {
     let mut v = json!({
@@ -29,15 +29,25 @@ fn row_json(r: &CaseResult) -> serde_json::Value {
 }
 
 pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
-    if a.windows < 2 {
+    super::guard::no_config(
+        "reproduce",
+        a.config.as_deref(),
+        "the study sets the paper's published values beside ours, and they belong to the embedded reference rig; run train, simulate and detect with --config for your rig",
+    )?;
+    if !(2..=MAX_WINDOWS).contains(&a.windows) {
         anyhow::bail!(
-            "--windows {}: at least 2 windows per case are needed",
+            "--windows {}: give 2 to {MAX_WINDOWS} windows per case (each case simulates that many windows of 4 s)",
             a.windows
         );
     }
     if let Some(dir) = &a.report {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("--report {}: cannot create the directory", dir.display()))?;
+        super::guard::output_dir("--report", dir, &[])?;
+    }
+    if let Some(dir) = &a.out {
+        super::guard::output_dir("--out", dir, &[])?;
+    }
+    if let Some(p) = &a.save_detector {
+        super::guard::output_file("--save-detector", p, true, &[])?;
     }
     let cfg = config::load(None)?;
     let ds = config::detector_settings(&cfg)?;
@@ -80,12 +90,20 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<()> {
         })),
     });
     if let Some(dir) = &a.out {
+        let created = !dir.exists();
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        write_atomic(&dir.join("reproduce.json"), json_text(&v).as_bytes())?;
-        write_atomic(
-            &dir.join("reproduce.md"),
-            study_markdown(&result).as_bytes(),
-        )?;
+        let written =
+            write_atomic(&dir.join("reproduce.json"), json_text(&v).as_bytes()).and_then(|()| {
+                write_atomic(
+                    &dir.join("reproduce.md"),
+                    study_markdown(&result).as_bytes(),
+                )
+            });
+        if written.is_err() && created {
+            let _ = std::fs::remove_file(dir.join("reproduce.json"));
+            let _ = std::fs::remove_dir(dir);
+        }
+        written?;
     }
     if let Some(p) = &a.save_detector {
         write_atomic(p, result.detector.to_json().as_bytes())?;

@@ -276,14 +276,31 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, ReportE
         path: path.display().to_string(),
         source,
     };
+    let created = !dir.exists();
     std::fs::create_dir_all(dir).map_err(|e| os(dir, e))?;
+    let mut written = Vec::new();
+    let res = write_files(dir, report, &mut written);
+    if res.is_err() && created {
+        // A failed report leaves no directory of its own behind, empty or half full.
+        for p in &written {
+            let _ = std::fs::remove_file(p);
+        }
+        let _ = std::fs::remove_dir(dir);
+    }
+    res.map(|()| written)
+}
+
+fn write_files(dir: &Path, report: &Report, written: &mut Vec<PathBuf>) -> Result<(), ReportError> {
+    let os = |path: &Path, source: std::io::Error| IoError::Os {
+        path: path.display().to_string(),
+        source,
+    };
     let index = dir.join("index.html");
     match std::fs::remove_file(&index) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
         Err(e) => return Err(os(&index, e).into()),
     }
-    let mut written = Vec::new();
     for f in &report.figures {
         for (name, bytes) in [(f.svg_file(), f.svg.as_bytes()), (f.png_file(), &f.png[..])] {
             let p = dir.join(name);
@@ -298,5 +315,5 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, ReportE
     }
     write_atomic(&index, report.html.as_bytes())?;
     written.push(index);
-    Ok(written)
+    Ok(())
 }

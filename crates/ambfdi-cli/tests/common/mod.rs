@@ -62,3 +62,118 @@ pub fn run_json(args: &[&str]) -> serde_json::Value {
     assert!(o.status.success(), "{:?}: {}", args, stderr(&o));
     serde_json::from_str(&stdout(&o)).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e})"))
 }
+
+/// Run `ambfdi` with standard output going to `path` (opened for writing, e.g. `/dev/full`).
+pub fn run_stdout_to(args: &[&str], path: &Path) -> Output {
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .expect("the stdout file opens");
+    Command::new(env!("CARGO_BIN_EXE_ambfdi"))
+        .args(args)
+        .stdout(f)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("the binary runs")
+}
+
+/// Run `ambfdi` with files limited to `bytes` (RLIMIT_FSIZE; SIGXFSZ ignored, so that a write
+/// past it fails with EFBIG as on a full disk).
+#[cfg(unix)]
+pub fn run_file_limited(args: &[&str], bytes: u64) -> Output {
+    use std::os::unix::process::CommandExt;
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ambfdi"));
+    c.args(args);
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        c.pre_exec(move || {
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            let lim = libc::rlimit {
+                rlim_cur: bytes as libc::rlim_t,
+                rlim_max: bytes as libc::rlim_t,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    c.output().expect("the binary runs")
+}
+
+/// The names in a directory, sorted.
+pub fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Assert a directory holds no temporary file.
+pub fn assert_no_temporaries(dir: &Path) {
+    for n in names(dir) {
+        assert!(
+            !n.ends_with(".partial"),
+            "left behind in {}: {n}",
+            dir.display()
+        );
+    }
+}
+
+/// A small deterministic generator for fuzz-like tests (SplitMix64).
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next 64 random bits.
+    pub fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A number in 0..n.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+
+    /// One of the items.
+    pub fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
+        &items[self.below(items.len())]
+    }
+}
+
+/// Assert a run ended by itself, with 0 or the user-error status 2: no panic, no abort.
+pub fn assert_no_crash(o: &Output, what: &str) {
+    let err = stderr(o);
+    assert!(
+        matches!(o.status.code(), Some(0) | Some(2)),
+        "{what}: status {:?}: {err}",
+        o.status
+    );
+    assert!(!err.contains("panicked"), "{what}: {err}");
+}
+
+/// Words of the program's insides that a message must not show.
+pub const INTERNAL_WORDS: [&str; 4] =
+    ["van_loan", ".partial", "non-finite entry", "RUST_BACKTRACE"];
+
+/// Assert an error message is said once and in the user's words.
+pub fn assert_clean_message(o: &Output, what: &str) {
+    let err = stderr(o);
+    for w in INTERNAL_WORDS {
+        assert!(!err.contains(w), "{what}: the message shows `{w}`: {err}");
+    }
+    // No part of the message repeated back to back (`X: X`).
+    let parts: Vec<&str> = err.trim().split(": ").collect();
+    for w in parts.windows(2) {
+        assert!(
+            w[0] != w[1] || w[0].is_empty(),
+            "{what}: repeated `{}`: {err}",
+            w[0]
+        );
+    }
+}
