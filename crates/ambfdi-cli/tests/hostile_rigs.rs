@@ -155,6 +155,15 @@ fn limits_are_checked_before_work_starts() {
         &["rig", "check", &level],
         &["level.toml", "level_percent = 1000000000"],
     );
+    // Readers are bounded: an endless file is an error, not all the memory.
+    refused(
+        &["model", "--config", "/dev/zero"],
+        &["/dev/zero", "not a rig file"],
+    );
+    refused(
+        &["detect", "--detector", "/dev/zero", "--data", "x.csv"],
+        &["/dev/zero", "not a detector file"],
+    );
     assert_no_temporaries(&dir);
 }
 

@@ -272,8 +272,20 @@ pub fn equations_cmd(a: EquationsArgs) -> Result<()> {
 
 /// Load and check a detector file.
 pub fn load_detector(path: &Path) -> Result<Detector> {
-    let text = std::fs::read_to_string(path)
+    use std::io::Read;
+    /// A detector of the largest rig is a few MB.
+    const MAX_DETECTOR_BYTES: u64 = 64 << 20;
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_DETECTOR_BYTES + 1).read_to_string(&mut text))
         .with_context(|| format!("cannot read detector {}", path.display()))?;
+    if text.len() as u64 > MAX_DETECTOR_BYTES {
+        bail!(
+            "detector {}: more than {} MiB, not a detector file",
+            path.display(),
+            MAX_DETECTOR_BYTES >> 20
+        );
+    }
     Detector::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 

@@ -496,7 +496,9 @@ impl Correlated {
 fn probe_rate(path: &Path) -> Result<f64> {
     use std::io::BufRead;
     let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut lines = std::io::BufReader::new(f).lines();
+    use std::io::Read;
+    // The header and two rows: bounded, whatever the file holds.
+    let mut lines = std::io::BufReader::new(f.take(64 << 20)).lines();
     let _ = lines.next();
     let mut times = Vec::new();
     for (i, l) in lines.take(2).enumerate() {

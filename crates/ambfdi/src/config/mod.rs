@@ -204,14 +204,34 @@ pub fn parse(text: &str, source_name: &str) -> Result<RigConfig, ConfigError> {
 pub fn load(path: Option<&Path>) -> Result<RigConfig, ConfigError> {
     match path {
         None => parse(DEFAULT_RIG, "<default rig>"),
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|source| ConfigError::Io {
-                path: p.display().to_string(),
-                source,
-            })?;
-            parse(&text, &p.display().to_string())
-        }
+        Some(p) => parse(&read_bounded(p)?, &p.display().to_string()),
     }
+}
+
+/// The largest rig file read (bytes): the reference rig is 4 kB.
+pub const MAX_RIG_FILE_BYTES: u64 = 16 << 20;
+
+/// A rig file's text, reading at most [`MAX_RIG_FILE_BYTES`] (so that `/dev/zero` or a huge file
+/// is an error, not all the memory).
+fn read_bounded(p: &Path) -> Result<String, ConfigError> {
+    use std::io::Read;
+    let io = |source| ConfigError::Io {
+        path: p.display().to_string(),
+        source,
+    };
+    let mut text = String::new();
+    std::fs::File::open(p)
+        .map_err(io)?
+        .take(MAX_RIG_FILE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(io)?;
+    if text.len() as u64 > MAX_RIG_FILE_BYTES {
+        return Err(ConfigError::Invalid {
+            place: p.display().to_string(),
+            message: format!("more than {} MiB: not a rig file", MAX_RIG_FILE_BYTES >> 20),
+        });
+    }
+    Ok(text)
 }
 
 /// The `[table]` or `[[array]]` header in force at byte `offset`.
