@@ -11,7 +11,6 @@ use super::model::load;
 use super::output::{diagnosis_json, json_text};
 use super::progress::bar;
 use super::rig_check::{check_tables, check_training};
-use super::signals::config_inputs;
 use super::signals::view_arg;
 use ambfdi::bearing::AxisId;
 use ambfdi::diagnosis::{Detector, Stage, diagnose, train_detector};
@@ -26,7 +25,7 @@ pub fn train_cmd(a: TrainArgs) -> Result<()> {
             "--out - and --json both write to standard output; give --out a file, or leave out --json"
         );
     }
-    guard::output_file("--out", &a.out, true, &config_inputs(&a.config))?;
+    guard::output_file("--out", &a.out, true, &guard::config_inputs(&a.config))?;
     let cfg = load(&a.config)?;
     let mut s = check_tables(&cfg)?;
     if let Some(seed) = a.seed {

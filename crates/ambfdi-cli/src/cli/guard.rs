@@ -9,6 +9,11 @@ use anyhow::{Result, bail};
 /// The largest CSV file `simulate` writes without `--force` (bytes, estimated).
 pub const MAX_OUTPUT_BYTES: f64 = 2.0 * (1u64 << 30) as f64;
 
+/// The inputs of a run that reads a rig file, for the outputs' checks.
+pub fn config_inputs(c: &super::args::ConfigArg) -> Vec<(&'static str, &Path)> {
+    c.config.iter().map(|p| ("--config", p.as_path())).collect()
+}
+
 /// Check an output file given as `flag`: a regular file or absent (or `-` where `stream` allows
 /// standard output), and none of `inputs`.
 pub fn output_file(flag: &str, out: &Path, stream: bool, inputs: &[(&str, &Path)]) -> Result<()> {
@@ -34,6 +39,19 @@ pub fn output_dir(flag: &str, dir: &Path, inputs: &[(&str, &Path)]) -> Result<()
             "{flag} {}: exists and is not a directory; it is left untouched",
             dir.display()
         );
+    }
+    // The directory will be created: its nearest existing ancestor must be a directory.
+    let mut up = dir.parent();
+    while let Some(p) = up.filter(|p| !p.as_os_str().is_empty()) {
+        match std::fs::metadata(p) {
+            Ok(m) if m.is_dir() => break,
+            Ok(_) => bail!(
+                "{flag} {}: cannot create the directory: {} is not a directory",
+                dir.display(),
+                p.display()
+            ),
+            Err(_) => up = p.parent(),
+        }
     }
     not_an_input(flag, dir, inputs)
 }

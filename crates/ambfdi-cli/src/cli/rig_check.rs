@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 
 use super::args::RigArgs;
 use super::model::load_path;
+use ambfdi::analysis::InjectionDesign;
 use ambfdi::closed_loop::ClosedLoop;
 use ambfdi::config::{self, RigConfig};
 use ambfdi::diagnosis::DetectorSettings;
@@ -16,11 +17,20 @@ use ambfdi::residual::{
     AxisEquations, CorrRef, MeasurementSet, NetworkSpec, generate_training_set, paper_networks,
 };
 use ambfdi::rig::{Rig, rpm_to_rad_s};
-use ambfdi::simulation::{RunOptions, SimulationPlan, VecSink, View, run};
+use ambfdi::simulation::{
+    ChannelKind, RunOptions, SimulationPlan, VecSink, View, default_channel_labels, run,
+};
 
-/// The closed loop of `rig`, stable, or an error naming the rig file and `what` was built.
+/// The closed loop of `rig`, stable, or an error naming the rig file (and `what` was built, when
+/// it is not the file's rig as written).
 pub fn stable_loop(cfg: &RigConfig, rig: &Rig, what: &str) -> Result<ClosedLoop> {
-    let place = || format!("{}: {what}", cfg.source_name);
+    let place = || {
+        if what.is_empty() {
+            cfg.source_name.clone()
+        } else {
+            format!("{}, {what}", cfg.source_name)
+        }
+    };
     let cl = rig.closed_loop().with_context(place)?;
     cl.require_stable().with_context(place)?;
     Ok(cl)
@@ -67,7 +77,7 @@ pub fn check_training(cfg: &RigConfig, s: &DetectorSettings) -> Result<Vec<Strin
     s.training.validate().with_context(|| place.clone())?;
     s.calibration.validate().with_context(|| place.clone())?;
     let rig = &cfg.rig;
-    let cl = stable_loop(cfg, rig, "the closed loop at the operating speed")?;
+    let cl = stable_loop(cfg, rig, "")?;
     let band = s.training.speed_range(rig);
     for k in 0..=4 {
         let rpm = band[0] + (band[1] - band[0]) * k as f64 / 4.0;
@@ -149,7 +159,7 @@ pub fn check_simulation(cfg: &RigConfig) -> Result<usize> {
     let design = match &injection {
         Some(s) => Some(
             ambfdi::analysis::design_injection(
-                &stable_loop(cfg, base, "the closed loop")?,
+                &stable_loop(cfg, base, "")?,
                 &base.excitation,
                 s,
                 sim.rate_hz,
@@ -163,7 +173,7 @@ pub fn check_simulation(cfg: &RigConfig) -> Result<usize> {
         ),
         None => None,
     };
-    let labels = super::signals::simulation_labels(None, &cl, design.as_ref());
+    let labels = simulation_labels(None, &cl, design.as_ref());
     let signals = design.map(|d| d.signals).unwrap_or_default();
     let plan = SimulationPlan::with_injection(
         &cl,
@@ -182,6 +192,39 @@ pub fn check_simulation(cfg: &RigConfig) -> Result<usize> {
     run(&plan, options, &mut VecSink::default(), &mut |_| {})
         .with_context(|| format!("{}: the simulation", cfg.source_name))?;
     Ok(labels.len())
+}
+
+/// Resolve `--channels`.
+pub fn channel_labels(spec: Option<&str>, cl: &ambfdi::closed_loop::ClosedLoop) -> Vec<String> {
+    match spec {
+        None => default_channel_labels(cl),
+        Some("all") => cl.state_labels().to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect(),
+    }
+}
+
+/// The channels `simulate` writes: `--channels` (or the default ones) and, with test signals and
+/// no `--channels`, the commands, coil currents and test signals of the AMB axes.
+pub fn simulation_labels(
+    spec: Option<&str>,
+    cl: &ambfdi::closed_loop::ClosedLoop,
+    design: Option<&InjectionDesign>,
+) -> Vec<String> {
+    let mut labels = channel_labels(spec, cl);
+    if let (Some(d), None) = (design, spec) {
+        for ax in cl.axes() {
+            labels.push(ChannelKind::Command.label(ax.id));
+            labels.push(ChannelKind::CoilCurrent.label(ax.id));
+        }
+        for s in &d.signals {
+            labels.push(ChannelKind::TestSignal.label(s.axis));
+        }
+    }
+    labels
 }
 
 /// The rig file of `rig check`: the positional one or `--config` (not both, unless the same).
@@ -212,8 +255,7 @@ pub fn rig(a: RigArgs) -> Result<()> {
     let cfg = load_path(check_path(&a)?.as_deref())?;
     let r = &cfg.rig;
     let settings = check_tables(&cfg)?;
-    let stability =
-        stable_loop(&cfg, r, "the closed loop at the operating speed")?.require_stable()?;
+    let stability = stable_loop(&cfg, r, "")?.require_stable()?;
     let networks = check_training(&cfg, &settings)?;
     let channels = check_simulation(&cfg)?;
     let faults = config::faults(&cfg)?;

@@ -10,7 +10,7 @@ use super::guard;
 use super::model::{load, speed_arg};
 use super::output::{json_f64, json_text, rows};
 use super::progress::bar;
-use super::rig_check::{check_tables, faulty_rig, stable_loop};
+use super::rig_check::{check_tables, faulty_rig, simulation_labels, stable_loop};
 use ambfdi::analysis::{InjectionDesign, covariance};
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
@@ -19,8 +19,7 @@ use ambfdi::record::{
 };
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
-    ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
-    default_channel_labels, run,
+    FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View, run,
 };
 
 /// Apply `--speed` and `--noise` to the rig.
@@ -43,7 +42,7 @@ pub fn view_arg(s: &str) -> Result<View> {
 pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
     let cfg = load(&a.config)?;
     let rig = overridden_rig(&cfg, a.speed, a.noise)?;
-    let cl = stable_loop(&cfg, &rig, "the closed loop")?;
+    let cl = stable_loop(&cfg, &rig, "")?;
     let c = covariance(&cl, &rig.excitation).with_context(|| cfg.source_name.clone())?;
     if a.json {
         let v = json!({
@@ -89,19 +88,6 @@ pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
     Ok(())
 }
 
-/// Resolve `--channels`.
-pub fn channel_labels(spec: Option<&str>, cl: &ambfdi::closed_loop::ClosedLoop) -> Vec<String> {
-    match spec {
-        None => default_channel_labels(cl),
-        Some("all") => cl.state_labels().to_vec(),
-        Some(list) => list
-            .split(',')
-            .map(|s| s.trim().to_string())
-            .filter(|s| !s.is_empty())
-            .collect(),
-    }
-}
-
 /// Check `--duration` and `--rate` and return the number of samples.
 pub fn sample_count(duration: f64, rate: f64) -> Result<u64> {
     if !(rate.is_finite() && rate > 0.0) {
@@ -120,33 +106,8 @@ pub fn sample_count(duration: f64, rate: f64) -> Result<u64> {
     Ok(n as u64)
 }
 
-/// The channels `simulate` writes: `--channels` (or the default ones) and, with test signals and
-/// no `--channels`, the commands, coil currents and test signals of the AMB axes.
-pub fn simulation_labels(
-    spec: Option<&str>,
-    cl: &ambfdi::closed_loop::ClosedLoop,
-    design: Option<&InjectionDesign>,
-) -> Vec<String> {
-    let mut labels = channel_labels(spec, cl);
-    if let (Some(d), None) = (design, spec) {
-        for ax in cl.axes() {
-            labels.push(ChannelKind::Command.label(ax.id));
-            labels.push(ChannelKind::CoilCurrent.label(ax.id));
-        }
-        for s in &d.signals {
-            labels.push(ChannelKind::TestSignal.label(s.axis));
-        }
-    }
-    labels
-}
-
-/// The inputs of a run that reads a rig file, for the outputs' checks.
-pub fn config_inputs(c: &super::args::ConfigArg) -> Vec<(&'static str, &Path)> {
-    c.config.iter().map(|p| ("--config", p.as_path())).collect()
-}
-
 pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
-    let inputs = config_inputs(&a.config);
+    let inputs = guard::config_inputs(&a.config);
     let stream = is_stdout(&a.out);
     guard::output_file("--out", &a.out, true, &inputs)?;
     if !stream {
@@ -165,14 +126,28 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     let base = overridden_rig(&cfg, a.speed, a.noise)?;
     let (faults, rig) = faulty_rig(&cfg, &base, &a.faults)?;
     let view = view_arg(&a.view)?;
-    let cl = stable_loop(&cfg, &rig, "the closed loop of the simulated rig")?;
+    let changed = a.speed.is_some() || a.noise.is_some();
+    let what = match (faults.is_empty(), changed) {
+        (true, false) => "",
+        (true, true) => "at the --speed and --noise given",
+        (false, _) => "with its faults (and any --speed, --noise)",
+    };
+    let cl = stable_loop(&cfg, &rig, what)?;
     let injection =
         ambfdi::config::injection_settings(&cfg, &a.inject.inject, a.inject.inject_level)?;
     // The test signals are fixed hardware: designed on the healthy loop, injected into the rig as it is.
     let design = match &injection {
         Some(s) => Some(
             ambfdi::analysis::design_injection(
-                &stable_loop(&cfg, &base, "the healthy closed loop")?,
+                &stable_loop(
+                    &cfg,
+                    &base,
+                    if changed {
+                        "at the --speed and --noise given"
+                    } else {
+                        ""
+                    },
+                )?,
                 &base.excitation,
                 s,
                 rate,
