@@ -1,7 +1,7 @@
 //! Hostile and broken records (issue defects 2 and 6): a record that is dead, non-finite,
 //! saturated or implausible for the rig is never called healthy (text, JSON, HTML); a record of
 //! another rig is said to be so; and a fuzz-like property: no generated record makes `detect`
-//! crash.
+//! crash, and none whose read channels were broken is called healthy.
 
 mod common;
 use common::*;
@@ -225,16 +225,39 @@ const CELLS: [&str; 12] = [
     "nan", "inf", "-inf", "1e308", "-1e308", "", "abc", "0x10", "1e-320", "1,2", "\"3\"", "--1",
 ];
 
-fn generated_record(rng: &mut Rng, text: &str) -> String {
+/// Cells that make a channel non-finite or implausible wherever they are.
+const BREAKING: [&str; 5] = ["nan", "inf", "-inf", "1e308", "-1e308"];
+
+/// The channels the detector reads (those it has an expected RMS for).
+fn read_channels() -> Vec<String> {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(detector()).unwrap()).unwrap();
+    v["expected_rms"]
+        .as_object()
+        .expect("the detector's expected RMS")
+        .keys()
+        .cloned()
+        .collect()
+}
+
+/// A record with one to three hostile edits, and whether an edit broke a channel the detector
+/// reads (a breaking cell, or a whole column replaced).
+fn generated_record(rng: &mut Rng, text: &str, read: &[String]) -> (String, bool) {
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let width = lines[0].split(',').count();
+    let labels: Vec<String> = lines[0].split(',').map(String::from).collect();
+    let width = labels.len();
+    let mut broken = false;
     for _ in 0..1 + rng.below(3) {
         let r = 1 + rng.below(lines.len() - 1);
         match rng.below(8) {
             0 | 1 => {
                 let mut cells: Vec<String> = lines[r].split(',').map(String::from).collect();
                 let c = 1 + rng.below(width - 1);
-                cells[c] = rng.pick(&CELLS).to_string();
+                let v = *rng.pick(&CELLS);
+                if c < cells.len() {
+                    broken |= BREAKING.contains(&v) && read.contains(&labels[c]);
+                    cells[c] = v.to_string();
+                }
                 lines[r] = cells.join(",");
             }
             2 => {
@@ -246,15 +269,16 @@ fn generated_record(rng: &mut Rng, text: &str) -> String {
             5 => {
                 let c = 1 + rng.below(width - 1);
                 let v = rng.pick(&CELLS).to_string();
-                let col = lines[0].split(',').nth(c).unwrap().to_string();
+                let col = labels[c].clone();
+                broken |= read.contains(&col);
                 let t = edited(&lines.join("\n"), |l| l == col, |_, _| v.clone());
                 lines = t.lines().map(String::from).collect();
             }
             6 => lines[0] = lines[0].replacen(",z1", ",z1,z1", 1),
-            _ => lines.truncate(r),
+            _ => lines.truncate(r.max(2)),
         }
     }
-    lines.join("\n") + "\n"
+    (lines.join("\n") + "\n", broken)
 }
 
 #[test]
@@ -262,19 +286,33 @@ fn generated_records_never_crash_detect() {
     let dir = scratch("fuzz-records");
     let mut rng = Rng(0x5EED);
     let p = dir.join("g.csv");
-    let mut ok = 0;
+    let read = read_channels();
+    let (mut ok, mut broken_ok) = (0, 0);
     for case in 0..RECORD_CASES {
-        std::fs::write(&p, generated_record(&mut rng, healthy())).unwrap();
+        let (text, broken) = generated_record(&mut rng, healthy(), &read);
+        std::fs::write(&p, text).unwrap();
         let o = detect(&p, true);
         assert_no_crash(&o, &format!("record case {case}"));
         if o.status.success() {
             ok += 1;
             let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
             assert!(v["status"].is_string(), "case {case}");
+            if broken {
+                broken_ok += 1;
+                assert_ne!(
+                    v["status"], "healthy",
+                    "case {case}: a broken record: {}",
+                    v["text"]
+                );
+            }
         } else {
             assert_clean_message(&o, &format!("record case {case}"));
         }
     }
+    eprintln!(
+        "{RECORD_CASES} generated records: {ok} diagnosed ({broken_ok} of them broken, none healthy), {} refused",
+        RECORD_CASES - ok
+    );
     assert!(ok < RECORD_CASES, "every generated record was accepted");
     assert_no_temporaries(&dir);
 }
