@@ -209,7 +209,20 @@ fn partial_in(dir: &Path) -> bool {
 /// output of the run.
 #[cfg(unix)]
 fn interrupted(dir: &Path, sig: libc::c_int) -> std::process::Output {
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_ambfdi"))
+    use std::os::unix::process::CommandExt;
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_ambfdi"));
+    // A test run in the background (`cargo test &`, nohup) hands its children SIGINT or SIGHUP
+    // ignored, and an ignored signal is never delivered: give the child the default actions.
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            for s in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+                libc::signal(s, libc::SIG_DFL);
+            }
+            Ok(())
+        });
+    }
+    let child = command
         .args([
             "simulate",
             "--duration",

@@ -47,9 +47,9 @@ pub fn faulty_rig(cfg: &RigConfig, base: &Rig, cli: &[String]) -> Result<(Vec<Fa
     Ok((faults, rig))
 }
 
-/// The tables every command that reads a rig file checks, whichever of them it uses: the faults
-/// (applied to the rig), the detector, measurement, injection and simulation tables. A rig file is
-/// valid for all commands or for none.
+/// The tables `rig check`, `simulate` and `train` all check, whichever of them they use: the
+/// faults (applied to the rig), the detector, measurement, injection and simulation tables; so a
+/// rig file is valid for the three alike.
 pub fn check_tables(cfg: &RigConfig) -> Result<DetectorSettings> {
     faulty_rig(cfg, &cfg.rig, &[])?;
     config::simulation_defaults(cfg)?;
