@@ -6,20 +6,22 @@ use anyhow::{Context, Result, bail};
 use serde_json::json;
 
 use super::args::{CorrelateArgs, CovarianceArgs, SimulateArgs};
+use super::guard;
 use super::model::{load, speed_arg};
 use super::options::view_arg;
 use super::output::{json_f64, json_text, rows};
 use super::progress::bar;
-use ambfdi::analysis::covariance;
+use super::rig_check::{check_tables, faulty_rig, simulation_labels, stable_loop};
+use ambfdi::analysis::{InjectionDesign, covariance};
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
 use ambfdi::record::{
-    CsvWriter, PhysicalLayout, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
+    CsvWriter, PhysicalLayout, SampleInfo, is_stdout, metadata_path, read_header, read_samples,
+    write_atomic,
 };
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
-    ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
-    default_channel_labels, run,
+    FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View, run,
 };
 
 /// Apply `--speed` and `--noise` to the rig.
@@ -37,8 +39,8 @@ pub fn overridden_rig(cfg: &RigConfig, speed: Option<f64>, noise: Option<f64>) -
 pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
     let cfg = load(&a.config)?;
     let rig = overridden_rig(&cfg, a.speed, a.noise)?;
-    let cl = rig.closed_loop()?;
-    let c = covariance(&cl, &rig.excitation)?;
+    let cl = stable_loop(&cfg, &rig, "")?;
+    let c = covariance(&cl, &rig.excitation).with_context(|| cfg.source_name.clone())?;
     if a.json {
         let v = json!({
             "speed_rpm": rig.speed_rpm(),
@@ -83,19 +85,6 @@ pub fn covariance_cmd(a: CovarianceArgs) -> Result<()> {
     Ok(())
 }
 
-/// Resolve `--channels`.
-pub fn channel_labels(spec: Option<&str>, cl: &ambfdi::closed_loop::ClosedLoop) -> Vec<String> {
-    match spec {
-        None => default_channel_labels(cl),
-        Some("all") => cl.state_labels().to_vec(),
-        Some(list) => list
-            .split(',')
-            .map(|s| s.trim().to_string())
-            .filter(|s| !s.is_empty())
-            .collect(),
-    }
-}
-
 /// Check `--duration` and `--rate` and return the number of samples.
 pub fn sample_count(duration: f64, rate: f64) -> Result<u64> {
     if !(rate.is_finite() && rate > 0.0) {
@@ -115,87 +104,100 @@ pub fn sample_count(duration: f64, rate: f64) -> Result<u64> {
 }
 
 pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
-    let cfg = load(&a.config)?;
-    let base = overridden_rig(&cfg, a.speed, a.noise)?;
-    let mut faults = ambfdi::config::faults(&cfg)?;
-    for f in &a.faults {
-        faults.extend(ambfdi::fault::parse_fault(f)?);
+    let inputs = guard::config_inputs(&a.config);
+    let stream = is_stdout(&a.out);
+    guard::output_file("--out", &a.out, true, &inputs)?;
+    if !stream {
+        guard::output_file(
+            "--out (its sidecar)",
+            &metadata_path(&a.out),
+            false,
+            &inputs,
+        )?;
     }
-    let rig = ambfdi::fault::apply(&base, &faults)?;
+    let cfg = load(&a.config)?;
+    check_tables(&cfg)?;
+    let sim = ambfdi::config::simulation_defaults(&cfg)?;
+    let (rate, seed) = (a.rate.unwrap_or(sim.rate_hz), a.seed.unwrap_or(sim.seed));
+    let n = sample_count(a.duration.unwrap_or(sim.duration_s), rate)?;
+    let base = overridden_rig(&cfg, a.speed, a.noise)?;
+    let (faults, rig) = faulty_rig(&cfg, &base, &a.faults)?;
     let view = view_arg(&a.view)?;
-    let n = sample_count(a.duration, a.rate)?;
-    let cl = rig.closed_loop()?;
+    let changed = a.speed.is_some() || a.noise.is_some();
+    let what = match (faults.is_empty(), changed) {
+        (true, false) => "",
+        (true, true) => "at the --speed and --noise given",
+        (false, _) => "with its faults (and any --speed, --noise)",
+    };
+    let cl = stable_loop(&cfg, &rig, what)?;
     let injection =
         ambfdi::config::injection_settings(&cfg, &a.inject.inject, a.inject.inject_level)?;
     // The test signals are fixed hardware: designed on the healthy loop, injected into the rig as it is.
     let design = match &injection {
-        Some(s) => Some(ambfdi::analysis::design_injection(
-            &base.closed_loop()?,
-            &base.excitation,
-            s,
-            a.rate,
-        )?),
+        Some(s) => Some(
+            ambfdi::analysis::design_injection(
+                &stable_loop(
+                    &cfg,
+                    &base,
+                    if changed {
+                        "at the --speed and --noise given"
+                    } else {
+                        ""
+                    },
+                )?,
+                &base.excitation,
+                s,
+                rate,
+            )
+            .with_context(|| format!("{}: [injection] at --rate {rate} Hz", cfg.source_name))?,
+        ),
         None => None,
     };
-    let mut labels = channel_labels(a.channels.as_deref(), &cl);
-    if let (Some(d), None) = (&design, a.channels.as_deref()) {
-        for ax in cl.axes() {
-            labels.push(ChannelKind::Command.label(ax.id));
-            labels.push(ChannelKind::CoilCurrent.label(ax.id));
-        }
-        for s in &d.signals {
-            labels.push(ChannelKind::TestSignal.label(s.axis));
-        }
-    }
+    let labels = simulation_labels(a.channels.as_deref(), &cl, design.as_ref());
+    guard::output_size(n, labels.len(), rate, a.force)?;
     let signals = design
         .as_ref()
         .map(|d| d.signals.clone())
         .unwrap_or_default();
-    let plan =
-        SimulationPlan::with_injection(&cl, &rig.excitation, &labels, view, a.rate, &signals)?;
+    let plan = SimulationPlan::with_injection(&cl, &rig.excitation, &labels, view, rate, &signals)?;
     if let Some(d) = &design {
-        for (i, s) in d.signals.iter().enumerate() {
-            eprintln!(
-                "injection {}: {:?} on {} lines, +{:.3} um RMS on {:.3} um of unbalance vibration ({} %), command {:.1} mV RMS, coil current {:.1} mA RMS",
-                s.axis,
-                d.settings.signal,
-                s.bins.len(),
-                1e6 * d.added_rms_total[i],
-                1e6 * d.unbalance_rms[i],
-                d.settings.level_percent,
-                1e3 * d.command_rms[i],
-                1e3 * d.current_rms[i]
-            );
-        }
+        print_injection(d);
     }
     if a.physical {
-        return simulate_physical(&a, &cfg, &rig, &base, design.as_ref(), n, &faults);
+        if stream {
+            bail!("--physical writes a channel map and a sidecar beside the record; give --out a file");
+        }
+        let at = Sampling { rate, seed, n };
+        return simulate_physical(&a, &cfg, &rig, &base, design.as_ref(), at, &faults);
     }
     if a.map.is_some() {
         bail!("--map applies with --physical (it names where the channel map is written)");
     }
     let mut csv = CsvWriter::create(&a.out, &labels)?;
     let pb = bar(n, "simulate");
-    run(
-        &plan,
-        RunOptions {
-            seed: a.seed,
-            n_samples: n,
-            stationary_start: true,
-        },
-        &mut csv,
-        &mut |k| pb.set_position(k),
-    )?;
+    let options = RunOptions {
+        seed,
+        n_samples: n,
+        stationary_start: true,
+    };
+    run(&plan, options, &mut csv, &mut |k| pb.set_position(k))?;
     pb.finish_and_clear();
     csv.finish()?;
+    if stream {
+        eprintln!(
+            "wrote {n} samples at {rate} Hz, {} channels, seed {seed} to standard output (no sidecar)",
+            labels.len()
+        );
+        return Ok(());
+    }
     let meta = json!({
         "tool": "ambfdi",
         "version": env!("CARGO_PKG_VERSION"),
         "data": a.out.file_name().map(|f| f.to_string_lossy().into_owned()),
-        "rate_hz": a.rate,
+        "rate_hz": rate,
         "samples": n,
-        "duration_s": n as f64 / a.rate,
-        "seed": a.seed,
+        "duration_s": n as f64 / rate,
+        "seed": seed,
         "generator": "Xoshiro256++ (rand seed_from_u64), standard normals by ziggurat (rand_distr)",
         "view": view.name(),
         "channels": labels,
@@ -224,12 +226,20 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         "wrote {} ({} samples at {} Hz, {} channels, seed {}) and {}",
         a.out.display(),
         n,
-        a.rate,
+        rate,
         labels.len(),
-        a.seed,
+        seed,
         metadata_path(&a.out).display()
     );
     Ok(())
+}
+
+/// The rate, seed and sample count of a simulation.
+#[derive(Clone, Copy)]
+struct Sampling {
+    rate: f64,
+    seed: u64,
+    n: u64,
 }
 
 /// `simulate --physical`: the record as a logger writes it, its channel map and its sidecar.
@@ -239,9 +249,10 @@ fn simulate_physical(
     rig: &Rig,
     base: &Rig,
     design: Option<&ambfdi::analysis::InjectionDesign>,
-    n: u64,
+    at: Sampling,
     faults: &[ambfdi::fault::Fault],
 ) -> Result<()> {
+    let Sampling { rate, seed, n } = at;
     if a.channels.is_some() {
         bail!("--channels does not apply with --physical (it writes what a machine logs)");
     }
@@ -257,7 +268,7 @@ fn simulate_physical(
         &rig.excitation,
         &layout.signals(),
         View::Sensor,
-        a.rate,
+        rate,
         &signals,
     )?;
     let map_path = a.map.clone().unwrap_or_else(|| {
@@ -268,12 +279,13 @@ fn simulate_physical(
             .unwrap_or_else(|| "record".into());
         a.out.with_file_name(format!("{stem}.map.toml"))
     });
+    guard::output_file("--map", &map_path, false, &guard::config_inputs(&a.config))?;
     let mut w = layout.writer(&a.out, rig.speed)?;
     let pb = bar(n, "simulate");
     run(
         &plan,
         RunOptions {
-            seed: a.seed,
+            seed,
             n_samples: n,
             stationary_start: true,
         },
@@ -290,10 +302,10 @@ fn simulate_physical(
         "version": env!("CARGO_PKG_VERSION"),
         "data": a.out.file_name().map(|f| f.to_string_lossy().into_owned()),
         "map": map_path.file_name().map(|f| f.to_string_lossy().into_owned()),
-        "rate_hz": a.rate,
+        "rate_hz": rate,
         "samples": n,
-        "duration_s": n as f64 / a.rate,
-        "seed": a.seed,
+        "duration_s": n as f64 / rate,
+        "seed": seed,
         "view": "sensor",
         "channels": columns,
         "rig": {
@@ -310,13 +322,30 @@ fn simulate_physical(
         "wrote {} ({} samples at {} Hz, {} columns as a logger writes them, seed {}), its channel map {} and {}",
         a.out.display(),
         n,
-        a.rate,
+        rate,
         columns.len() + 1,
-        a.seed,
+        seed,
         map_path.display(),
         metadata_path(&a.out).display()
     );
     Ok(())
+}
+
+/// The test signals' sizes, on stderr.
+fn print_injection(d: &InjectionDesign) {
+    for (i, s) in d.signals.iter().enumerate() {
+        eprintln!(
+            "injection {}: {:?} on {} lines, +{:.3} um RMS on {:.3} um of unbalance vibration ({} %), command {:.1} mV RMS, coil current {:.1} mA RMS",
+            s.axis,
+            d.settings.signal,
+            s.bins.len(),
+            1e6 * d.added_rms_total[i],
+            1e6 * d.unbalance_rms[i],
+            d.settings.level_percent,
+            1e3 * d.command_rms[i],
+            1e3 * d.current_rms[i]
+        );
+    }
 }
 
 /// Keeps the selected channels of every sample of a window for lagged correlations.
@@ -337,6 +366,11 @@ impl SampleSink for WindowBuffer {
 }
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
+    guard::no_config(
+        "correlate",
+        a.config.as_deref(),
+        "it reads only the record's columns, and no rig is involved",
+    )?;
     let path: &Path = &a.data;
     let map = super::options::map_option(&a.map)?;
     let head = read_header(path, map.as_ref())?;

@@ -21,7 +21,9 @@ pub use layout::{Input, Layout, SpeedSource};
 pub use map::{ChannelMap, MapError, MappedChannel, SpeedSpec, TimeSpec};
 pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
 pub use open::open_source;
-pub use output::{OutputFile, write_atomic};
+pub use output::{
+    OutputFile, check_output, is_stdout, pending, remove_pending, same_file, write_atomic,
+};
 pub use physical_out::{
     KEYPHASOR_HIGH_V, KEYPHASOR_RISE_RAD, KEYPHASOR_WIDTH_RAD, PhysicalColumn, PhysicalLayout,
     PhysicalWriter, keyphasor_level,
