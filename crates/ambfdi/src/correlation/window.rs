@@ -142,15 +142,7 @@ impl SampleSink for WindowedCorrelation {
         while s0 < b {
             let room = (self.window - self.count) as usize;
             let len = room.min(b - s0);
-            for (sum, &(pa, pb)) in self.sums.iter_mut().zip(self.pairs.iter()) {
-                let ra = &y[pa * b + s0..pa * b + s0 + len];
-                let rb = &y[pb * b + s0..pb * b + s0 + len];
-                let mut acc = 0.0;
-                for i in 0..len {
-                    acc += ra[i] * rb[i];
-                }
-                *sum += acc;
-            }
+            accumulate_pairs(&mut self.sums, &self.pairs, y, b, s0, len);
             self.count += len as u64;
             s0 += len;
             if self.count == self.window {
@@ -158,5 +150,73 @@ impl SampleSink for WindowedCorrelation {
             }
         }
         Ok(())
+    }
+}
+
+/// Pairs accumulated together: independent sums in flight hide the latency of the additions.
+const LANES: usize = 4;
+
+/// `sums[p] += sum_{i < len} y[a_p][s0 + i] y[b_p][s0 + i]`: each pair's products are added in
+/// sample order into a sum that starts at zero (the same bits as one pair at a time), [`LANES`]
+/// pairs at once.
+#[allow(clippy::needless_range_loop)]
+fn accumulate_pairs(
+    sums: &mut [f64],
+    pairs: &[(usize, usize)],
+    y: &[f64],
+    b: usize,
+    s0: usize,
+    len: usize,
+) {
+    let row = |c: usize| &y[c * b + s0..c * b + s0 + len];
+    let mut sum_chunks = sums.chunks_exact_mut(LANES);
+    let mut pair_chunks = pairs.chunks_exact(LANES);
+    for (sc, pc) in (&mut sum_chunks).zip(&mut pair_chunks) {
+        let ra: [&[f64]; LANES] = std::array::from_fn(|l| row(pc[l].0));
+        let rb: [&[f64]; LANES] = std::array::from_fn(|l| row(pc[l].1));
+        let mut acc = [0.0; LANES];
+        for i in 0..len {
+            for l in 0..LANES {
+                acc[l] += ra[l][i] * rb[l][i];
+            }
+        }
+        for l in 0..LANES {
+            sc[l] += acc[l];
+        }
+    }
+    for (sum, &(pa, pb)) in sum_chunks
+        .into_remainder()
+        .iter_mut()
+        .zip(pair_chunks.remainder())
+    {
+        let (ra, rb) = (row(pa), row(pb));
+        let mut acc = 0.0;
+        for i in 0..len {
+            acc += ra[i] * rb[i];
+        }
+        *sum += acc;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lanes_give_the_bits_of_one_pair_at_a_time() {
+        let (nch, b) = (7, 300);
+        let y: Vec<f64> = (0..nch * b)
+            .map(|k| ((k as f64) * 0.731).sin() * (1.0 + (k % 13) as f64))
+            .collect();
+        let pairs = WindowedCorrelation::all_pairs(nch);
+        let mut sums = vec![0.5; pairs.len()];
+        accumulate_pairs(&mut sums, &pairs, &y, b, 17, 250);
+        for (p, &(a, c)) in pairs.iter().enumerate() {
+            let mut acc = 0.0;
+            for i in 17..267 {
+                acc += y[a * b + i] * y[c * b + i];
+            }
+            assert_eq!(sums[p].to_bits(), (0.5 + acc).to_bits());
+        }
     }
 }

@@ -139,6 +139,53 @@ impl Running {
         }
     }
 
+    /// Take the extremes of a run of values: the same state as pushing them one by one (the
+    /// count at an extreme is the count of values equal to the extreme, -0 equal to +0, the
+    /// first one seen kept).
+    fn extremes(&mut self, v: &[f64]) {
+        let (Some(&first), n) = (v.first(), v.len() as u64) else {
+            return;
+        };
+        // Eight lanes: a minimum is one value whatever the order, except for the sign of a
+        // zero, which the first-seen rule decides in a scan of its own.
+        let mut lo8 = [first; 8];
+        let mut hi8 = [first; 8];
+        let mut chunks = v.chunks_exact(8);
+        for c in &mut chunks {
+            for l in 0..8 {
+                lo8[l] = if c[l] < lo8[l] { c[l] } else { lo8[l] };
+                hi8[l] = if c[l] > hi8[l] { c[l] } else { hi8[l] };
+            }
+        }
+        let first_seen = |better: fn(f64, f64) -> bool| {
+            v.iter()
+                .fold(first, |m, &x| if better(x, m) { x } else { m })
+        };
+        let reduce = |init: [f64; 8], better: fn(f64, f64) -> bool| {
+            let m = chunks
+                .remainder()
+                .iter()
+                .chain(init.iter())
+                .fold(first, |m, &x| if better(x, m) { x } else { m });
+            if m == 0.0 { first_seen(better) } else { m }
+        };
+        let lo = reduce(lo8, |x, m| x < m);
+        let hi = reduce(hi8, |x, m| x > m);
+        let at_lo = v.iter().filter(|&&x| x == lo).count() as u64;
+        let at_hi = v.iter().filter(|&&x| x == hi).count() as u64;
+        if lo < self.min {
+            (self.min, self.at_min) = (lo, at_lo);
+        } else if lo == self.min {
+            self.at_min += at_lo;
+        }
+        if hi > self.max {
+            (self.max, self.at_max) = (hi, at_hi);
+        } else if hi == self.max {
+            self.at_max += at_hi;
+        }
+        self.n += n;
+    }
+
     fn summary(&self, label: &str) -> ChannelSummary {
         let n = self.n.max(1) as f64;
         let at = if self.min == self.max {
@@ -155,6 +202,45 @@ impl Running {
             max: self.max,
             at_extremes: at as f64 / n,
         }
+    }
+}
+
+/// Push the channel-major block `y` (`b` samples per channel) into the channels' statistics:
+/// the same bits as [`Running::push`] value by value. The sums of four channels run side by side
+/// (each in sample order), the extremes in a pass of their own.
+#[allow(clippy::needless_range_loop)]
+fn push_rows(stats: &mut [Running], y: &[f64], b: usize) {
+    let row = |c: usize| &y[c * b..(c + 1) * b];
+    let mut c0 = 0;
+    for chunk in stats.chunks_mut(4) {
+        let m = chunk.len();
+        let mut sum = [0.0; 4];
+        let mut sq = [0.0; 4];
+        for l in 0..m {
+            (sum[l], sq[l]) = (chunk[l].sum, chunk[l].sumsq);
+        }
+        if m == 4 {
+            let rows: [&[f64]; 4] = std::array::from_fn(|l| row(c0 + l));
+            for i in 0..b {
+                for l in 0..4 {
+                    let v = rows[l][i];
+                    sum[l] += v;
+                    sq[l] += v * v;
+                }
+            }
+        } else {
+            for l in 0..m {
+                for &v in row(c0 + l) {
+                    sum[l] += v;
+                    sq[l] += v * v;
+                }
+            }
+        }
+        for l in 0..m {
+            (chunk[l].sum, chunk[l].sumsq) = (sum[l], sq[l]);
+            chunk[l].extremes(row(c0 + l));
+        }
+        c0 += m;
     }
 }
 
@@ -328,16 +414,47 @@ impl SampleSink for EvidenceSink {
         b: usize,
         y: &[f64],
     ) -> Result<(), SimulationError> {
-        for (c, s) in self.stats.iter_mut().enumerate() {
-            for v in &y[c * b..(c + 1) * b] {
-                s.push(*v);
-            }
-        }
+        push_rows(&mut self.stats, y, b);
         self.samples += b as u64;
         self.correlation.accept_block(k0, rate, b, y)?;
         if let Some(s) = self.spectra.as_mut() {
             s.accept_block(k0, rate, b, y)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn block_statistics_are_those_of_one_value_at_a_time() {
+        let (nch, b) = (6, 97);
+        let mut y: Vec<f64> = (0..nch * b)
+            .map(|k| (((k * 7919) % 23) as f64 - 11.0) * 0.37)
+            .collect();
+        y[5] = -0.0;
+        y[b + 3] = 0.0;
+        let mut one = vec![Running::new(); nch];
+        let mut blocks = vec![Running::new(); nch];
+        for _ in 0..3 {
+            for (c, s) in one.iter_mut().enumerate() {
+                for v in &y[c * b..(c + 1) * b] {
+                    s.push(*v);
+                }
+            }
+            push_rows(&mut blocks, &y, b);
+            y.iter_mut().for_each(|v| *v *= -1.1);
+        }
+        for (a, c) in one.iter().zip(blocks.iter()) {
+            assert_eq!(a.summary("x"), c.summary("x"));
+            assert_eq!(a.sum.to_bits(), c.sum.to_bits());
+            assert_eq!(a.sumsq.to_bits(), c.sumsq.to_bits());
+            assert_eq!(
+                (a.min.to_bits(), a.max.to_bits()),
+                (c.min.to_bits(), c.max.to_bits())
+            );
+        }
     }
 }

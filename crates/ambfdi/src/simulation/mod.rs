@@ -14,7 +14,7 @@ pub use dense::DenseStepper;
 pub use discretise::{Discretisation, psd_factor};
 pub use modal::ModalBasis;
 pub use plan::{NOISE_FACTOR_TOLERANCE, NOISE_RANK_CUTOFF, PlanInfo, SimulationPlan};
-pub use run::{FanOut, RunOptions, SampleSink, VecSink, run};
+pub use run::{FanOut, RunOptions, SampleSink, VecSink, run, run_pipelined};
 pub use stepper::{BLOCK, BlockStepper};
 
 use crate::analysis::AnalysisError;

@@ -150,18 +150,37 @@ impl ModalBasis {
         c_b: &DMatrix<f64>,
         u: &[f64],
     ) -> DMatrix<f64> {
-        let n = self.v_full.nrows();
-        let mu: Vec<Complex<f64>> = self.lambda_full.iter().map(|l| (l * h).exp()).collect();
-        let y: Vec<Complex<f64>> = (0..n)
-            .map(|i| (0..n).map(|j| self.w_full[(i, j)] * u[j]).sum())
-            .collect();
-        let a = c_b.map(|v| Complex::new(v, 0.0)) * &self.v_full; // nch x n
-        let nch = c_b.nrows();
-        let b = DMatrix::from_fn(nch, n, |r, i| a[(r, i)] * y[i]);
+        StationaryCovariance::new(self, h, c_b).direction(self, u)
+    }
+}
+
+/// The parts of [`ModalBasis::stationary_channel_covariance`] that do not depend on the
+/// direction (`C V` and `D`), computed once for many directions.
+pub(crate) struct StationaryCovariance {
+    a: DMatrix<Complex<f64>>,
+    d: DMatrix<Complex<f64>>,
+}
+
+impl StationaryCovariance {
+    pub(crate) fn new(basis: &ModalBasis, h: f64, c_b: &DMatrix<f64>) -> Self {
+        let n = basis.v_full.nrows();
+        let mu: Vec<Complex<f64>> = basis.lambda_full.iter().map(|l| (l * h).exp()).collect();
+        let a = c_b.map(|v| Complex::new(v, 0.0)) * &basis.v_full; // nch x n
         let d = DMatrix::from_fn(n, n, |i, j| {
             Complex::new(1.0, 0.0) / (Complex::new(1.0, 0.0) - mu[i] * mu[j].conj())
         });
-        let bd = &b * d;
+        StationaryCovariance { a, d }
+    }
+
+    /// `C ΔP C^T` for the direction `u`.
+    pub(crate) fn direction(&self, basis: &ModalBasis, u: &[f64]) -> DMatrix<f64> {
+        let n = basis.v_full.nrows();
+        let y: Vec<Complex<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| basis.w_full[(i, j)] * u[j]).sum())
+            .collect();
+        let nch = self.a.nrows();
+        let b = DMatrix::from_fn(nch, n, |r, i| self.a[(r, i)] * y[i]);
+        let bd = &b * &self.d;
         let out = bd * b.adjoint();
         DMatrix::from_fn(nch, nch, |i, j| out[(i, j)].re)
     }

@@ -258,6 +258,7 @@ fn truncated_noise_factor(
         }
         worst
     };
+    let stationary = super::modal::StationaryCovariance::new(basis, h, c_b);
     // Accumulate the discarded part from the smallest direction upwards.
     let mut acc = DMatrix::zeros(nch, nch);
     let mut keep = order.len();
@@ -265,7 +266,7 @@ fn truncated_noise_factor(
     for pos in (0..order.len()).rev() {
         let i = order[pos];
         let u: Vec<f64> = (0..n).map(|r| e.eigenvectors[(r, i)]).collect();
-        let contrib = basis.stationary_channel_covariance(h, c_b, &u) * e.eigenvalues[i];
+        let contrib = stationary.direction(basis, &u) * e.eigenvalues[i];
         let next = &acc + contrib;
         let next_err = norm(&next);
         if next_err > tol {

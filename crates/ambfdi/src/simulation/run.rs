@@ -112,71 +112,216 @@ pub fn run(
     sink: &mut dyn SampleSink,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(), SimulationError> {
+    check(options)?;
+    let mut noise = Noise::new(plan, options);
+    let mut stepper = plan.stepper.clone();
+    let start = noise.start();
+    start_state(plan, options, &mut stepper, &start);
+    let mut out = Outputs::new(plan);
+    let mut eta = vec![0.0; noise.n_in * BLOCK];
+    let mut k0 = 0u64;
+    while k0 < options.n_samples {
+        let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
+        noise.block(k0, b, &mut eta);
+        out.block(plan, &mut stepper, k0, b, &eta, sink)?;
+        k0 += b as u64;
+        progress(k0);
+    }
+    Ok(())
+}
+
+/// As [`run`], with the random numbers drawn on a second thread while this one steps the loop
+/// and feeds the sink: the same numbers in the same order, so the same samples to the bit as
+/// [`run`], in about the time of the slower of the two halves. For one long simulation on a
+/// machine with a core to spare (many simulations at once are better run side by side).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_pipelined(
+    plan: &SimulationPlan,
+    options: RunOptions,
+    sink: &mut dyn SampleSink,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(), SimulationError> {
+    check(options)?;
+    /// Blocks of random numbers in flight between the two threads.
+    const DEPTH: usize = 8;
+    let mut noise = Noise::new(plan, options);
+    let n_in = noise.n_in;
+    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(DEPTH);
+    let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Vec<f64>>();
+    for _ in 0..DEPTH {
+        let _ = empty_tx.send(vec![0.0; n_in * BLOCK]);
+    }
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            let _ = full_tx.send(noise.start());
+            let mut k0 = 0u64;
+            while k0 < options.n_samples {
+                let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
+                let Ok(mut eta) = empty_rx.recv() else {
+                    return;
+                };
+                noise.block(k0, b, &mut eta);
+                if full_tx.send(eta).is_err() {
+                    return;
+                }
+                k0 += b as u64;
+            }
+        });
+        let mut stepper = plan.stepper.clone();
+        let lost = || SimulationError::Settings("the noise thread stopped".into());
+        let start = full_rx.recv().map_err(|_| lost())?;
+        start_state(plan, options, &mut stepper, &start);
+        let mut out = Outputs::new(plan);
+        let mut k0 = 0u64;
+        while k0 < options.n_samples {
+            let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
+            let eta = full_rx.recv().map_err(|_| lost())?;
+            // On an error the receivers are dropped on return, which stops the noise thread.
+            out.block(plan, &mut stepper, k0, b, &eta, sink)?;
+            let _ = empty_tx.send(eta);
+            k0 += b as u64;
+            progress(k0);
+        }
+        Ok(())
+    })
+}
+
+fn check(options: RunOptions) -> Result<(), SimulationError> {
     if options.n_samples == 0 {
         return Err(SimulationError::Settings(
             "a simulation needs at least one sample".into(),
         ));
     }
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(options.seed);
-    let mut stepper = plan.stepper.clone();
-    let n = plan.info.n_states;
-    if options.stationary_start {
-        // Stationary start: a draw from the noise covariance plus the periodic steady state of
-        // the test signals (the unbalance is superposed analytically).
-        let mut x0 = plan.periodic_start_b.clone();
-        let r0 = plan.p_noise_factor_b.ncols();
-        if r0 > 0 {
-            let eta: Vec<f64> = (0..r0).map(|_| StandardNormal.sample(&mut rng)).collect();
-            x0 += &plan.p_noise_factor_b * nalgebra::DVector::from_vec(eta);
+    Ok(())
+}
+
+/// The random (and known) inputs of the stepper: one seeded generator, drawn in a fixed order
+/// (the stationary start first, then every sample's normals).
+struct Noise<'a> {
+    plan: &'a SimulationPlan,
+    rng: Xoshiro256PlusPlus,
+    stationary: bool,
+    /// Inputs per sample: `r` normals, then the test signals' values.
+    n_in: usize,
+    r: usize,
+}
+
+impl<'a> Noise<'a> {
+    fn new(plan: &'a SimulationPlan, options: RunOptions) -> Self {
+        let n_in = plan.stepper.noise_rank();
+        Noise {
+            plan,
+            rng: Xoshiro256PlusPlus::seed_from_u64(options.seed),
+            stationary: options.stationary_start,
+            n_in,
+            r: n_in - plan.signals.len(),
         }
-        stepper.set_state(&plan.basis, x0.as_slice());
-    } else {
-        stepper.set_state(&plan.basis, &vec![0.0; n]);
     }
-    let nch = plan.channels.len();
-    let n_in = stepper.noise_rank();
-    let n_sig = plan.signals.len();
-    let r = n_in - n_sig;
-    let mut eta = vec![0.0; n_in * BLOCK];
-    let mut y = vec![0.0; nch * BLOCK];
-    let mut cos = vec![0.0; BLOCK];
-    let mut sin = vec![0.0; BLOCK];
-    let hr: Vec<f64> = plan.harmonic.iter().map(|c| c.re).collect();
-    let hi: Vec<f64> = plan.harmonic.iter().map(|c| c.im).collect();
-    let mut k0 = 0u64;
-    while k0 < options.n_samples {
-        let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
-        if n_sig == 0 {
+
+    /// The normals of the stationary start (none without one).
+    fn start(&mut self) -> Vec<f64> {
+        let r0 = if self.stationary {
+            self.plan.p_noise_factor_b.ncols()
+        } else {
+            0
+        };
+        (0..r0)
+            .map(|_| StandardNormal.sample(&mut self.rng))
+            .collect()
+    }
+
+    /// The inputs of samples `k0..k0 + b`, sample by sample.
+    fn block(&mut self, k0: u64, b: usize, eta: &mut [f64]) {
+        let (n_in, r) = (self.n_in, self.r);
+        if self.plan.signals.is_empty() {
             for e in eta[..r * b].iter_mut() {
-                *e = StandardNormal.sample(&mut rng);
+                *e = StandardNormal.sample(&mut self.rng);
             }
         } else {
             for s in 0..b {
                 let col = &mut eta[s * n_in..(s + 1) * n_in];
                 for e in col[..r].iter_mut() {
-                    *e = StandardNormal.sample(&mut rng);
+                    *e = StandardNormal.sample(&mut self.rng);
                 }
-                for (j, sig) in plan.signals.iter().enumerate() {
+                for (j, sig) in self.plan.signals.iter().enumerate() {
                     col[r + j] = sig.value(k0 + s as u64);
                 }
             }
         }
-        stepper.block(b, &eta, &mut y);
+    }
+}
+
+/// Set the stepper's initial state: a draw from the noise covariance plus the periodic steady
+/// state of the test signals (the unbalance is superposed analytically), or zero.
+fn start_state(
+    plan: &SimulationPlan,
+    options: RunOptions,
+    stepper: &mut super::stepper::BlockStepper,
+    eta: &[f64],
+) {
+    if options.stationary_start {
+        let mut x0 = plan.periodic_start_b.clone();
+        if !eta.is_empty() {
+            x0 += &plan.p_noise_factor_b * nalgebra::DVector::from_column_slice(eta);
+        }
+        stepper.set_state(&plan.basis, x0.as_slice());
+    } else {
+        stepper.set_state(&plan.basis, &vec![0.0; plan.info.n_states]);
+    }
+}
+
+/// Work space of the outputs: the stepper's channels plus the unbalance response and the test
+/// signals' direct parts.
+struct Outputs {
+    y: Vec<f64>,
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+    hr: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Outputs {
+    fn new(plan: &SimulationPlan) -> Self {
+        Outputs {
+            y: vec![0.0; plan.channels.len() * BLOCK],
+            cos: vec![0.0; BLOCK],
+            sin: vec![0.0; BLOCK],
+            hr: plan.harmonic.iter().map(|c| c.re).collect(),
+            hi: plan.harmonic.iter().map(|c| c.im).collect(),
+        }
+    }
+
+    /// Step samples `k0..k0 + b` and feed them to the sink.
+    fn block(
+        &mut self,
+        plan: &SimulationPlan,
+        stepper: &mut super::stepper::BlockStepper,
+        k0: u64,
+        b: usize,
+        eta: &[f64],
+        sink: &mut dyn SampleSink,
+    ) -> Result<(), SimulationError> {
+        let nch = plan.channels.len();
+        let y = &mut self.y[..nch * b];
+        stepper.block(b, eta, y);
         // Unbalance response, superposed analytically: Re(Y e^{j w t}); the phase is computed
         // exactly at the start of each block and rotated within it.
         let (s0, c0) = (plan.omega * (k0 as f64 * plan.h)).sin_cos();
         let (sd, cd) = (plan.omega * plan.h).sin_cos();
         let (mut c, mut s) = (c0, s0);
         for i in 0..b {
-            cos[i] = c;
-            sin[i] = s;
+            self.cos[i] = c;
+            self.sin[i] = s;
             let nc = c * cd - s * sd;
             s = s * cd + c * sd;
             c = nc;
         }
+        let (cos, sin) = (&self.cos[..b], &self.sin[..b]);
         for ch in 0..nch {
             let row = &mut y[ch * b..(ch + 1) * b];
-            let (a, bb) = (hr[ch], hi[ch]);
+            let (a, bb) = (self.hr[ch], self.hi[ch]);
             for i in 0..b {
                 row[i] += a * cos[i] - bb * sin[i];
             }
@@ -189,9 +334,6 @@ pub fn run(
                 }
             }
         }
-        sink.accept_block(k0, plan.info.rate_hz, b, &y[..nch * b])?;
-        k0 += b as u64;
-        progress(k0);
+        sink.accept_block(k0, plan.info.rate_hz, b, y)
     }
-    Ok(())
 }

@@ -104,17 +104,22 @@ impl BlockStepper {
         }
         let (mr, mi) = (&self.mu_re[..], &self.mu_im[..]);
         let (zre, zim) = (&mut self.z_re[..], &mut self.z_im[..]);
+        // Column s of zb holds the state of sample s; each column is computed from the one
+        // before it (no copies), the state after the block goes back to z.
+        if b > 0 {
+            self.zb[..k].copy_from_slice(zre);
+            self.zb[k..k2].copy_from_slice(zim);
+        }
         for s in 0..b {
-            let zcol = &mut self.zb[s * k2..(s + 1) * k2];
-            zcol[..k].copy_from_slice(zre);
-            zcol[k..].copy_from_slice(zim);
-            let ucol = &self.u[s * k2..(s + 1) * k2];
-            let (ur, ui) = ucol.split_at(k);
-            for i in 0..k {
-                let (zr, zi) = (zre[i], zim[i]);
-                zre[i] = mr[i] * zr - mi[i] * zi + ur[i];
-                zim[i] = mr[i] * zi + mi[i] * zr + ui[i];
-            }
+            let (done, next) = self.zb.split_at_mut((s + 1) * k2);
+            let (zr, zi) = done[s * k2..].split_at(k);
+            let (nr, ni) = if s + 1 < b {
+                next[..k2].split_at_mut(k)
+            } else {
+                (&mut zre[..], &mut zim[..])
+            };
+            let (ur, ui) = self.u[s * k2..(s + 1) * k2].split_at(k);
+            recurrence(mr, mi, zr, zi, ur, ui, nr, ni);
         }
         // Y^T (b x nch) = Z^T (b x 2k) * Ct (2k x nch), written channel-major into y.
         let zb = faer::MatRef::from_column_major_slice(&self.zb[..k2 * b], k2, b);
@@ -127,5 +132,29 @@ impl BlockStepper {
             1.0,
             Par::Seq,
         );
+    }
+}
+
+/// One step of the diagonal recurrence `z' = mu z + u` for every complex mode (real and imaginary
+/// parts apart), in the same operations and order as a scalar loop.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn recurrence(
+    mr: &[f64],
+    mi: &[f64],
+    zr: &[f64],
+    zi: &[f64],
+    ur: &[f64],
+    ui: &[f64],
+    nr: &mut [f64],
+    ni: &mut [f64],
+) {
+    let k = mr.len();
+    let (zr, zi, ur, ui) = (&zr[..k], &zi[..k], &ur[..k], &ui[..k]);
+    let (nr, ni) = (&mut nr[..k], &mut ni[..k]);
+    for i in 0..k {
+        nr[i] = mr[i] * zr[i] - mi[i] * zi[i] + ur[i];
+        ni[i] = mr[i] * zi[i] + mi[i] * zr[i] + ui[i];
     }
 }
