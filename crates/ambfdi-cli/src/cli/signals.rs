@@ -12,13 +12,11 @@ use super::progress::bar;
 use ambfdi::analysis::covariance;
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
-use ambfdi::record::{
-    CsvWriter, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
-};
+use ambfdi::record::{SampleInfo, metadata_path, read_header, read_samples, write_atomic};
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
     ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
-    default_channel_labels, run,
+    default_channel_labels, run_pipelined,
 };
 
 /// Apply `--speed` and `--noise` to the rig.
@@ -172,20 +170,20 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
             );
         }
     }
-    let mut csv = CsvWriter::create(&a.out, &labels)?;
+    let mut out = ambfdi::record::create_writer(&a.out, &labels, a.rate)?;
     let pb = bar(n, "simulate");
-    run(
+    run_pipelined(
         &plan,
         RunOptions {
             seed: a.seed,
             n_samples: n,
             stationary_start: true,
         },
-        &mut csv,
+        out.as_mut(),
         &mut |k| pb.set_position(k),
     )?;
     pb.finish_and_clear();
-    csv.finish()?;
+    out.finish()?;
     let meta = json!({
         "tool": "ambfdi",
         "version": env!("CARGO_PKG_VERSION"),
@@ -249,7 +247,8 @@ impl SampleSink for WindowBuffer {
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     let path: &Path = &a.data;
-    let header = read_header(path)?.labels;
+    let native = read_header(path)?;
+    let header = native.labels;
     let labels: Vec<String> = match a.channels.as_deref() {
         None => header.clone(),
         Some(list) => list.split(',').map(|s| s.trim().to_string()).collect(),
@@ -261,7 +260,7 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
         );
     }
     let pairs = WindowedCorrelation::all_pairs(labels.len());
-    let rate = probe_rate(path)?;
+    let rate = native.rate_hz;
     let window = (a.window * rate).round() as u64;
     if window < 1 {
         bail!(
@@ -446,37 +445,4 @@ impl Correlated {
             }
         }
     }
-}
-
-/// The sample rate of a CSV file from its first two rows.
-fn probe_rate(path: &Path) -> Result<f64> {
-    use std::io::BufRead;
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut lines = std::io::BufReader::new(f).lines();
-    let _ = lines.next();
-    let mut times = Vec::new();
-    for (i, l) in lines.take(2).enumerate() {
-        let l = l?;
-        let t: f64 = l
-            .split(',')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .parse()
-            .with_context(|| {
-                format!(
-                    "{}, line {}: the time is not a number",
-                    path.display(),
-                    i + 2
-                )
-            })?;
-        times.push(t);
-    }
-    if times.len() < 2 || times[1] <= times[0] {
-        bail!(
-            "{}: at least two samples with increasing time are needed",
-            path.display()
-        );
-    }
-    Ok(1.0 / (times[1] - times[0]))
 }

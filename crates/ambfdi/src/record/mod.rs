@@ -1,6 +1,7 @@
 //! Records: the time-series CSV format (`t,<channel labels>`), its metadata sidecar, atomic writes,
 //! and [`Record::read`], which reduces a file to the evidence a detector diagnoses.
 
+mod binary;
 mod csv_out;
 mod csv_source;
 mod native;
@@ -9,10 +10,11 @@ mod output;
 mod read;
 mod source;
 
+pub use binary::{BINARY_MAGIC, BINARY_MAX_COLUMNS, BINARY_VERSION, BinarySource, BinaryWriter};
 pub use csv_out::{CsvWriter, metadata_path};
-pub use csv_source::CsvSource;
+pub use csv_source::{CsvLimits, CsvSource};
 pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
-pub use open::open_source;
+pub use open::{SampleWriter, create_writer, open_source};
 pub use output::{OutputFile, write_atomic};
 pub use read::{ReadNote, ReadOptions, Record, Sidecar};
 pub use source::{
