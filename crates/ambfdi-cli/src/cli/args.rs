@@ -48,6 +48,9 @@ pub struct BenchArgs {
     /// Shorter runs (skips the dense 1600-state eigen-solve and the 1000-state Lyapunov solve).
     #[arg(long)]
     pub quick: bool,
+    /// Print every figure with its aim, the thread count and the load as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `ambfdi report`.

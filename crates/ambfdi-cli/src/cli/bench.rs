@@ -16,7 +16,8 @@ use ambfdi::residual::{
     AxisEquations, CorrRef, MeasurementSet, generate_training_set, paper_networks, train_networks,
 };
 use ambfdi::rig::Rig;
-use ambfdi::simulation::{RunOptions, SimulationPlan, View, run};
+use ambfdi::simulation::{RunOptions, SimulationPlan, View, run, run_pipelined};
+use serde::Serialize;
 
 /// A long shaft for scaling figures: `n` tube elements over 0.45 m, a disc every 10 elements
 /// (masses scaled to the reference rig's total), AMBs at both ends.
@@ -52,10 +53,6 @@ fn secs(t: Instant) -> f64 {
     t.elapsed().as_secs_f64()
 }
 
-fn row(what: &str, value: String, aim: &str) {
-    println!("  {what:<58} {value:>16}   {aim}");
-}
-
 fn best<F: FnMut() -> Result<()>>(reps: usize, mut f: F) -> Result<f64> {
     let mut b = f64::INFINITY;
     for _ in 0..reps.max(1) {
@@ -66,24 +63,176 @@ fn best<F: FnMut() -> Result<()>>(reps: usize, mut f: F) -> Result<f64> {
     Ok(b)
 }
 
+/// Whether a figure is better high (a rate) or low (a time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+enum Better {
+    Higher,
+    Lower,
+}
+
+/// One measured figure, with its aim when it has one.
+#[derive(Debug, Clone, Serialize)]
+struct Figure {
+    section: String,
+    what: String,
+    value: f64,
+    unit: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    aim: Option<f64>,
+    better: Better,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    met: Option<bool>,
+    #[serde(skip_serializing_if = "String::is_empty")]
+    note: String,
+}
+
+/// Load averages and CPU time of the process (`/proc/loadavg`, `getrusage`).
+fn load_average() -> [f64; 3] {
+    let text = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .take(3)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    [0, 1, 2].map(|i| v.get(i).copied().unwrap_or(f64::NAN))
+}
+
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes the struct it is given and nothing else.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+/// The figures of a run, printed as they come (text) or at the end (JSON).
+struct Bench {
+    json: bool,
+    quick: bool,
+    section: String,
+    figures: Vec<Figure>,
+}
+
+impl Bench {
+    fn section(&mut self, name: &str) {
+        self.section = name.to_string();
+        if !self.json {
+            println!("\n{name}");
+        }
+    }
+
+    /// Record a figure; `shown` is its text form.
+    #[allow(clippy::too_many_arguments)]
+    fn figure(
+        &mut self,
+        what: &str,
+        value: f64,
+        unit: &str,
+        shown: String,
+        aim: Option<f64>,
+        better: Better,
+        note: &str,
+    ) {
+        let met = aim.map(|a| match better {
+            Better::Higher => value >= a,
+            Better::Lower => value <= a,
+        });
+        if !self.json {
+            let aim_text = match (aim, met) {
+                (Some(a), Some(m)) => format!(
+                    "aim {} {} {unit}: {}",
+                    if better == Better::Higher { ">=" } else { "<=" },
+                    a,
+                    if m { "met" } else { "NOT met" }
+                ),
+                _ => String::new(),
+            };
+            println!("  {what:<62} {shown:>14}   {aim_text} {note}");
+        }
+        self.figures.push(Figure {
+            section: self.section.clone(),
+            what: what.to_string(),
+            value,
+            unit: unit.to_string(),
+            aim,
+            better,
+            met,
+            note: note.to_string(),
+        });
+    }
+}
+
 pub fn bench_cmd(a: BenchArgs) -> Result<()> {
+    let threads = rayon::current_num_threads();
+    let load_before = load_average();
+    let (wall0, cpu0) = (Instant::now(), cpu_seconds());
+    if !a.json {
+        println!(
+            "ambfdi {} bench ({threads} threads; best of repeated runs; {}; load average {:.2} {:.2} {:.2} before)",
+            env!("CARGO_PKG_VERSION"),
+            if a.quick { "quick" } else { "full" },
+            load_before[0],
+            load_before[1],
+            load_before[2]
+        );
+    }
+    let mut b = Bench {
+        json: a.json,
+        quick: a.quick,
+        section: String::new(),
+        figures: Vec::new(),
+    };
     let reference = config::parse(DEFAULT_RIG, "reference")?;
     let rig = reference.rig.clone();
-    println!(
-        "ambfdi {} bench ({} threads; best of repeated runs; {})",
-        env!("CARGO_PKG_VERSION"),
-        rayon::current_num_threads(),
-        if a.quick { "quick" } else { "full" }
-    );
-    println!("\nModel and modes");
+    bench_modes(&mut b, &rig)?;
+    bench_lyapunov(&mut b)?;
+    bench_simulation(&mut b, &rig)?;
+    let detector = bench_detector(&mut b, &rig)?;
+    bench_records(&mut b, &rig, &detector)?;
+    bench_active(&mut b, &rig)?;
+    let load_after = load_average();
+    let (wall, cpu) = (secs(wall0), cpu_seconds() - cpu0);
+    if a.json {
+        let v = serde_json::json!({
+            "tool": "ambfdi",
+            "version": env!("CARGO_PKG_VERSION"),
+            "mode": if a.quick { "quick" } else { "full" },
+            "threads": threads,
+            "cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0),
+            "load_average_before": load_before,
+            "load_average_after": load_after,
+            "wall_s": wall,
+            "cpu_s": cpu,
+            "figures": b.figures,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "\n{wall:.1} s wall, {cpu:.1} s CPU; load average {:.2} {:.2} {:.2} after (other work on the machine slows every figure)",
+            load_after[0], load_after[1], load_after[2]
+        );
+    }
+    Ok(())
+}
+
+fn bench_modes(b: &mut Bench, rig: &Rig) -> Result<()> {
+    b.section("Model and modes");
     let t = best(5, || {
         let cl = rig.closed_loop()?;
         modal_analysis(&cl, &ModalSettings::default())?;
         Ok(())
     })?;
-    row(
+    let ms = 1e3 * t;
+    b.figure(
         "reference rig: build + all 28 modes (56 states)",
-        format!("{:.2} ms", 1e3 * t),
+        ms,
+        "ms",
+        format!("{ms:.2} ms"),
+        None,
+        Better::Lower,
         "",
     );
     let long = config::parse(&long_rig(200), "long")?.rig;
@@ -94,24 +243,51 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         lowest_modes(&s, &LowestModesSettings::default())?;
         Ok(())
     })?;
-    row(
+    let ms = 1e3 * t;
+    b.figure(
         &format!("200 elements ({n_states} states): build + 12 lowest modes"),
-        format!("{:.1} ms", 1e3 * t),
-        "aim < 500 ms",
+        ms,
+        "ms",
+        format!("{ms:.1} ms"),
+        Some(50.0),
+        Better::Lower,
+        "",
     );
-    if !a.quick {
+    if !b.quick {
+        let cl = long.closed_loop()?;
         let t = best(1, || {
             let cl = long.closed_loop()?;
             modal_analysis(&cl, &ModalSettings::default())?;
             Ok(())
         })?;
-        row(
+        b.figure(
             "200 elements: build + all modes (dense)",
+            t,
+            "s",
             format!("{t:.2} s"),
-            "aim < 9.5 s (LAPACK via Python)",
+            Some(2.0),
+            Better::Lower,
+            "",
+        );
+        let t = best(1, || {
+            ambfdi::linalg::eigen(cl.a(), true).map_err(anyhow::Error::msg)?;
+            Ok(())
+        })?;
+        b.figure(
+            "  of which the dense eigen-decomposition (linalg::eigen)",
+            t,
+            "s",
+            format!("{t:.2} s"),
+            None,
+            Better::Lower,
+            "",
         );
     }
-    println!("\nLyapunov A P + P A^T + Q = 0 (Bartels-Stewart on the balanced loop)");
+    Ok(())
+}
+
+fn bench_lyapunov(b: &mut Bench) -> Result<()> {
+    b.section("Lyapunov A P + P A^T + Q = 0 (Bartels-Stewart on the balanced loop)");
     for per in [1usize, 16, 41] {
         let text = if per == 1 {
             DEFAULT_RIG.to_string()
@@ -120,7 +296,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         };
         let r = config::parse(&text, "refined")?.rig;
         let cl = r.closed_loop()?;
-        if a.quick && cl.n_states() > 500 {
+        if b.quick && cl.n_states() > 500 {
             continue;
         }
         let q = noise_input(&cl, 1.0);
@@ -130,100 +306,107 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             res = s.solve(&q)?.backward_error;
             Ok(())
         })?;
-        let aim = if cl.n_states() == 416 {
-            "aim: no slower than scipy (150 ms 1 thread, 213 ms 2 threads on this matrix here)"
+        let (aim, note) = if cl.n_states() == 416 {
+            (
+                Some(150.0),
+                "(scipy: 150 ms 1 thread, 213 ms 2 threads on this matrix here)",
+            )
         } else {
-            ""
+            (None, "")
         };
-        row(
+        let ms = 1e3 * t;
+        b.figure(
             &format!("n = {} (backward error {res:.1e})", cl.n_states()),
-            format!("{:.1} ms", 1e3 * t),
+            ms,
+            "ms",
+            format!("{ms:.1} ms"),
             aim,
+            Better::Lower,
+            note,
         );
     }
-    println!("\nSimulation (reference loop, 10 kHz)");
+    Ok(())
+}
+
+fn bench_simulation(b: &mut Bench, rig: &Rig) -> Result<()> {
+    b.section("Simulation (reference loop, 10 kHz)");
     let cl = rig.closed_loop()?;
     let t = best(5, || {
         SimulationPlan::new(&cl, &rig.excitation, &["z1".to_string()], View::True, 1e4)?;
         Ok(())
     })?;
-    row(
+    let ms = 1e3 * t;
+    b.figure(
         "discretisation + modal form + noise factor (plan)",
-        format!("{:.1} ms", 1e3 * t),
+        ms,
+        "ms",
+        format!("{ms:.1} ms"),
+        None,
+        Better::Lower,
         "",
     );
-    let corrs = detector_correlations(&rig)?;
+    let corrs = detector_correlations(rig)?;
     let labels = channel_labels(&corrs);
     let pairs = channel_pairs(&labels, &corrs)?;
     let plan = SimulationPlan::new(&cl, &rig.excitation, &labels, View::True, 1e4)?;
-    let n: u64 = if a.quick { 4_000_000 } else { 36_000_000 };
+    let n: u64 = if b.quick { 4_000_000 } else { 36_000_000 };
+    let options = RunOptions {
+        seed: 1,
+        n_samples: n / 4,
+        stationary_start: true,
+    };
+    let mut acc = WindowedCorrelation::new(labels.clone(), pairs.clone(), 40_000)?;
+    let (t0, c0) = (Instant::now(), cpu_seconds());
+    run(&plan, options, &mut acc, &mut |_| {})?;
+    let (dt, dc) = (secs(t0), cpu_seconds() - c0);
+    let rate = options.n_samples as f64 / dt / 1e6;
+    b.figure(
+        &format!(
+            "steps/s on one thread ({} channels, {} correlations, noise rank {})",
+            labels.len(),
+            pairs.len(),
+            plan.info.noise_rank
+        ),
+        rate,
+        "M/s",
+        format!("{rate:.2} M/s"),
+        Some(5.0),
+        Better::Higher,
+        &format!(
+            "({:.2} M/s per CPU second)",
+            options.n_samples as f64 / dc / 1e6
+        ),
+    );
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs.clone(), 40_000)?;
     let t0 = Instant::now();
-    run(
+    run_pipelined(
         &plan,
         RunOptions {
-            seed: 1,
             n_samples: n,
-            stationary_start: true,
+            ..options
         },
         &mut acc,
         &mut |_| {},
     )?;
     let dt = secs(t0);
-    row(
-        &format!(
-            "steps/s, {} channels, {} correlations accumulated, noise rank {}",
-            labels.len(),
-            pairs.len(),
-            plan.info.noise_rank
-        ),
-        format!("{:.2} M/s", n as f64 / dt / 1e6),
-        "aim >= 5 M/s",
-    );
-    row(
-        "one hour of 10 kHz data (simulated + correlated)",
-        format!("{:.1} s", 36e6 * dt / n as f64),
-        "aim < 8 s",
-    );
-    let dir = std::env::temp_dir().join(format!("ambfdi-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let csv = dir.join("rec.csv");
-    let secs_rec = if a.quick { 10.0 } else { 60.0 };
-    let mut w = ambfdi::record::CsvWriter::create(&csv, &labels)?;
-    run(
-        &plan,
-        RunOptions {
-            seed: 2,
-            n_samples: (secs_rec * 1e4) as u64,
-            stationary_start: true,
-        },
-        &mut w,
-        &mut |_| {},
-    )?;
-    w.finish()?;
-    let size = std::fs::metadata(&csv)?.len();
-    let mut acc = WindowedCorrelation::new(labels.clone(), pairs, 40_000)?;
-    let t0 = Instant::now();
-    ambfdi::record::read_samples(&csv, Some(&labels), &mut acc)?;
-    let dt = secs(t0);
-    let _ = std::fs::remove_dir_all(&dir);
-    row(
-        &format!(
-            "correlate recorded CSV ({secs_rec} s, {:.0} MB): rows/s",
-            size as f64 / 1e6
-        ),
-        format!("{:.2} M/s", secs_rec * 1e4 / dt / 1e6),
+    let hour = 36e6 * dt / n as f64;
+    b.figure(
+        "one hour of 10 kHz data simulated + correlated (normals on a 2nd thread)",
+        hour,
+        "s",
+        format!("{hour:.1} s"),
+        Some(8.0),
+        Better::Lower,
         "",
     );
-    row(
-        "  one hour of recorded data, extrapolated",
-        format!("{:.0} s", 3600.0 * dt / secs_rec),
-        "(CSV parsing bound)",
-    );
-    println!("\nDetector");
+    Ok(())
+}
+
+fn bench_detector(b: &mut Bench, rig: &Rig) -> Result<ambfdi::diagnosis::Detector> {
+    b.section("Detector");
     let cfg = config::parse(DEFAULT_RIG, "reference")?;
     let ds = config::detector_settings(&cfg)?;
-    let t = best(3, || {
+    let t = best(if b.quick { 1 } else { 3 }, || {
         let cl = rig.closed_loop()?;
         let ms = MeasurementSet::default_for(&cl, &ds.measured_extra);
         let mut specs = Vec::new();
@@ -242,35 +425,134 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
                 }
             }
         }
-        let train = generate_training_set(&rig, &c, &ds.training, 0, 400, &|| {}, &[])?;
-        let val = generate_training_set(&rig, &c, &ds.training, 400, 0, &|| {}, &[])?;
+        let train = generate_training_set(rig, &c, &ds.training, 0, 400, &|| {}, &[])?;
+        let val = generate_training_set(rig, &c, &ds.training, 400, 0, &|| {}, &[])?;
         train_networks(&specs, &train, &val, &ds.training)?;
         Ok(())
     })?;
-    row(
+    b.figure(
         "4 networks (A1, A4, A1c, A4c), N = 400, with data generation",
-        format!("{:.2} s", t),
-        "aim < 1 s on 2 cores",
-    );
-    let t = best(1, || {
-        train_detector(&rig, &ds, &|_| {})?;
-        Ok(())
-    })?;
-    row(
-        "whole detector: 8 networks x 4 candidates, calibration, signatures",
+        t,
+        "s",
         format!("{t:.2} s"),
+        Some(1.0),
+        Better::Lower,
         "",
     );
+    let mut detector = None;
     let t = best(1, || {
-        ambfdi::study::run_study(&rig, &ds, &ambfdi::study::StudySettings::default(), &|_| {})?;
+        detector = Some(train_detector(rig, &ds, &|_| {})?);
         Ok(())
     })?;
-    row(
-        "reproduce (training, Tables 3-5 and their active diagnosis)",
+    b.figure(
+        "whole detector: 8 networks x 4 candidates, calibration, signatures",
+        t,
+        "s",
         format!("{t:.2} s"),
-        "aim < 10 s",
+        None,
+        Better::Lower,
+        "",
     );
-    println!("\nActive diagnosis (multisine on z1, z4, 10 %, 30 % noise)");
+    let c0 = cpu_seconds();
+    let t = best(1, || {
+        ambfdi::study::run_study(rig, &ds, &ambfdi::study::StudySettings::default(), &|_| {})?;
+        Ok(())
+    })?;
+    let cpu = cpu_seconds() - c0;
+    b.figure(
+        "reproduce (training, Tables 3-5 and their active diagnosis)",
+        t,
+        "s",
+        format!("{t:.2} s"),
+        Some(2.0),
+        Better::Lower,
+        &format!("({cpu:.1} s CPU)"),
+    );
+    detector.ok_or_else(|| anyhow::anyhow!("no detector"))
+}
+
+fn bench_records(b: &mut Bench, rig: &Rig, detector: &ambfdi::diagnosis::Detector) -> Result<()> {
+    b.section("Records (reading and diagnosing files)");
+    let labels = detector.record_channels();
+    let cl = rig.closed_loop()?;
+    let plan = SimulationPlan::new(&cl, &rig.excitation, &labels, View::True, 1e4)?;
+    let dir = std::env::temp_dir().join(format!("ambfdi-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let secs_rec = if b.quick { 8.0 } else { 32.0 };
+    let rows = (secs_rec * 1e4) as u64;
+    let result = (|| -> Result<()> {
+        for ext in ["csv", "bin"] {
+            let path = dir.join(format!("rec.{ext}"));
+            let mut w = ambfdi::record::create_writer(&path, &labels, 1e4)?;
+            let options = RunOptions {
+                seed: 2,
+                n_samples: rows,
+                stationary_start: true,
+            };
+            run_pipelined(&plan, options, w.as_mut(), &mut |_| {})?;
+            w.finish()?;
+            let size = std::fs::metadata(&path)?.len();
+            let cols = labels.len() + 1;
+            let t = best(3, || {
+                let mut src = ambfdi::record::open_source(&path)?;
+                let all: Vec<usize> = (0..cols).collect();
+                src.stream(&all, &mut |_| Ok(ambfdi::record::Flow::Continue))?;
+                Ok(())
+            })?;
+            let (what, value, unit, aim) = if ext == "csv" {
+                (
+                    format!(
+                        "CSV read and parsed ({secs_rec} s, {cols} columns, {:.0} MB): rows/s",
+                        size as f64 / 1e6
+                    ),
+                    rows as f64 / t / 1e6,
+                    "M rows/s",
+                    2.0,
+                )
+            } else {
+                (
+                    format!(
+                        "binary read ({secs_rec} s, {cols} columns, {:.0} MB): values/s",
+                        size as f64 / 1e6
+                    ),
+                    (rows * cols as u64) as f64 / t / 1e6,
+                    "M values/s",
+                    20.0,
+                )
+            };
+            b.figure(
+                &what,
+                value,
+                unit,
+                format!("{value:.2} {unit}"),
+                Some(aim),
+                Better::Higher,
+                "",
+            );
+            let t = best(2, || {
+                let record = ambfdi::record::Record::read(&path, detector, &Default::default())?;
+                ambfdi::diagnosis::diagnose(detector, &record)?;
+                Ok(())
+            })?;
+            let hour = 3600.0 * t / secs_rec;
+            b.figure(
+                &format!("an hour of 10 kHz data diagnosed from {ext} (extrapolated)"),
+                hour,
+                "s",
+                format!("{hour:.1} s"),
+                (ext == "bin").then_some(30.0),
+                Better::Lower,
+                "",
+            );
+        }
+        Ok(())
+    })();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+fn bench_active(b: &mut Bench, rig: &Rig) -> Result<()> {
+    b.section("Active diagnosis (multisine on z1, z4, 10 %, 30 % noise)");
     use ambfdi::diagnosis::active::build_active;
     use ambfdi::diagnosis::{Detector, RecordSettings, diagnose, simulate_evidence};
     let axes: Vec<ambfdi::bearing::AxisId> = rig
@@ -279,14 +561,14 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         .filter(|a| a.direction == ambfdi::rotor::Direction::Z)
         .collect();
     let ad = build_active(
-        &rig,
+        rig,
         &ambfdi::excitation::InjectionSettings::multisine(axes),
         1e4,
         4.0,
         1,
     )?;
-    let detector = Detector::active_only(&rig, ad);
-    let faulty = ambfdi::fault::apply(&rig, &ambfdi::fault::parse_fault("bias-current:z1=0.25")?)?;
+    let detector = Detector::active_only(rig, ad);
+    let faulty = ambfdi::fault::apply(rig, &ambfdi::fault::parse_fault("bias-current:z1=0.25")?)?;
     let record = |window_s: f64, seed: u64| RecordSettings {
         rate_hz: 1e4,
         window_s,
@@ -299,12 +581,17 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
         diagnose(&detector, &evidence)?;
         Ok(())
     })?;
-    row(
+    let ms = 1e3 * t / 2.0;
+    b.figure(
         "diagnosis of a 4 s window (evidence given), per injected axis",
-        format!("{:.2} ms", 1e3 * t / 2.0),
+        ms,
+        "ms",
+        format!("{ms:.2} ms"),
+        None,
+        Better::Lower,
         "",
     );
-    let seeds: u64 = if a.quick { 5 } else { 20 };
+    let seeds: u64 = if b.quick { 5 } else { 20 };
     let mut shortest = None;
     for w in [0.6, 0.8, 1.0, 1.2, 1.6, 2.0, 3.0, 4.0] {
         let mut worst: f64 = 0.0;
@@ -324,14 +611,17 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
             break;
         }
     }
-    row(
-        &format!(
-            "shortest window with the bias current (ki) within 1 % in {seeds} of {seeds} records"
-        ),
-        match shortest {
-            Some((w, e)) => format!("{w} s ({:.2} %)", 100.0 * e),
-            None => "> 4 s".into(),
-        },
+    let (value, shown) = match shortest {
+        Some((w, e)) => (w, format!("{w} s ({:.2} %)", 100.0 * e)),
+        None => (f64::INFINITY, "> 4 s".into()),
+    };
+    b.figure(
+        &format!("shortest window with the bias current within 1 % in {seeds} of {seeds} records"),
+        value,
+        "s",
+        shown,
+        None,
+        Better::Lower,
         "",
     );
     Ok(())
