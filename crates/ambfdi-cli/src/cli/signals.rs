@@ -11,12 +11,11 @@ use super::output::{json_f64, json_text, rows};
 use super::progress::bar;
 use ambfdi::analysis::covariance;
 use ambfdi::config::RigConfig;
-use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
+use ambfdi::correlation::{LaggedWindows, WindowedCorrelation};
 use ambfdi::record::{SampleInfo, metadata_path, read_header, read_samples, write_atomic};
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
-    ChannelKind, FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View,
-    default_channel_labels, run_pipelined,
+    ChannelKind, FanOut, RunOptions, SimulationPlan, View, default_channel_labels, run_pipelined,
 };
 
 /// Apply `--speed` and `--noise` to the rig.
@@ -228,23 +227,6 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// Keeps the selected channels of every sample of a window for lagged correlations.
-struct WindowBuffer {
-    window: u64,
-    current: VecSink,
-    done: Vec<VecSink>,
-}
-
-impl SampleSink for WindowBuffer {
-    fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
-        self.current.accept(k, t, y)?;
-        if self.current.t.len() as u64 == self.window {
-            self.done.push(std::mem::take(&mut self.current));
-        }
-        Ok(())
-    }
-}
-
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     let path: &Path = &a.data;
     let native = read_header(path)?;
@@ -270,13 +252,19 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     }
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs.clone(), window)?;
     let lag_pairs = lag_pairs(a.pairs.as_deref(), &labels)?;
-    let mut buf = WindowBuffer {
-        window,
-        current: VecSink::default(),
-        done: Vec::new(),
-    };
-    let info = if a.max_lag.is_some() {
-        let mut fan = FanOut(vec![&mut acc, &mut buf]);
+    // Lagged correlations (printed with --json) window by window: one window in memory.
+    let mut lagged = a
+        .max_lag
+        .filter(|s| a.json && s.is_finite() && *s >= 0.0)
+        .map(|s| {
+            LaggedWindows::new(
+                lag_pairs.clone(),
+                window as usize,
+                (s * rate).round() as usize,
+            )
+        });
+    let info = if let Some(l) = lagged.as_mut() {
+        let mut fan = FanOut(vec![&mut acc, l]);
         read_samples(path, Some(&labels), &mut fan)?
     } else {
         read_samples(path, Some(&labels), &mut acc)?
@@ -302,7 +290,7 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
         info,
         window,
         acc,
-        buf,
+        lagged,
     };
     if a.json {
         print!("{}", json_text(&c.json(&a, &lag_pairs, max_lag)));
@@ -340,7 +328,7 @@ struct Correlated {
     info: SampleInfo,
     window: u64,
     acc: WindowedCorrelation,
-    buf: WindowBuffer,
+    lagged: Option<LaggedWindows>,
 }
 
 impl Correlated {
@@ -374,15 +362,15 @@ impl Correlated {
                     "samples": win.samples,
                     "R": rows(&self.matrix(&win.values)),
                 });
-                if let (Some(m), Some(data)) = (max_lag, self.buf.done.get(w)) {
+                let done = self.lagged.as_ref().and_then(|l| l.windows.get(w));
+                if let (Some(_), Some(data)) = (max_lag, done) {
                     let lagged: Vec<serde_json::Value> = lag_pairs
                         .iter()
-                        .map(|&(i, j)| {
-                            let xa: Vec<f64> = data.y.iter().map(|r| r[i]).collect();
-                            let xb: Vec<f64> = data.y.iter().map(|r| r[j]).collect();
+                        .zip(data.iter())
+                        .map(|(&(i, j), r)| {
                             json!({
                                 "a": labels[i], "b": labels[j],
-                                "R": lagged_correlation(&xa, &xb, m).into_iter().map(json_f64).collect::<Vec<_>>(),
+                                "R": r.iter().copied().map(json_f64).collect::<Vec<_>>(),
                             })
                         })
                         .collect();

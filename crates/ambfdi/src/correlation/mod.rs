@@ -5,6 +5,6 @@ mod lagged;
 mod spectra;
 mod window;
 
-pub use lagged::{direct as lagged_correlation_direct, lagged_correlation};
+pub use lagged::{LaggedWindows, direct as lagged_correlation_direct, lagged_correlation};
 pub use spectra::{LineSpectra, LineSpectrumSink};
 pub use window::{WindowCorrelations, WindowedCorrelation};
