@@ -299,6 +299,10 @@ pub struct ModelArgs {
     /// Write the matrices (M, C, K, G, A, B) as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub export: Option<PathBuf>,
+    /// Only the N lowest oscillatory modes (shift-invert Arnoldi on the banded dynamic
+    /// stiffness, fast on large models); stability is then not checked.
+    #[arg(long, value_name = "N")]
+    pub modes: Option<usize>,
 }
 
 /// `ambfdi campbell`.
@@ -312,4 +316,8 @@ pub struct CampbellArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Only the N lowest oscillatory modes at each speed (shift-invert Arnoldi); stability is
+    /// then not checked.
+    #[arg(long, value_name = "N")]
+    pub modes: Option<usize>,
 }

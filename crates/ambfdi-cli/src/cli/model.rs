@@ -70,6 +70,9 @@ pub fn model(a: ModelArgs) -> Result<()> {
         write_atomic(path, json_text(&v).as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
+    if let Some(n) = a.modes {
+        return lowest_model(&cfg, speed, n, a.json);
+    }
     let m = analysis::modal_analysis(&cl, &ModalSettings::default())?;
     if a.json {
         let v = json!({
@@ -143,10 +146,24 @@ pub fn model(a: ModelArgs) -> Result<()> {
         );
     }
     println!();
-    println!("  mode  natural Hz    damped Hz    damping   whirl     mech");
-    for (i, md) in m.modes.iter().enumerate() {
+    print_modes(&m.modes, true);
+    Ok(())
+}
+
+/// The mode table; `mech` adds the mechanical share of each eigenvector.
+fn print_modes(modes: &[analysis::Mode], mech: bool) {
+    println!(
+        "  mode  natural Hz    damped Hz    damping   whirl{}",
+        if mech { "     mech" } else { "" }
+    );
+    for (i, md) in modes.iter().enumerate() {
+        let share = if mech {
+            format!("  {:>4.0}%", 100.0 * md.mechanical_fraction)
+        } else {
+            String::new()
+        };
         println!(
-            "  {:>4}  {:>10.3}  {:>11.3}  {:>9.5}   {:<8}  {:>4.0}%",
+            "  {:>4}  {:>10.3}  {:>11.3}  {:>9.5}   {:<8}{share}",
             i + 1,
             md.natural_frequency_hz,
             md.damped_frequency_hz,
@@ -155,12 +172,59 @@ pub fn model(a: ModelArgs) -> Result<()> {
                 Whirl::Forward => "forward",
                 Whirl::Backward => "backward",
             },
-            100.0 * md.mechanical_fraction
         );
     }
+    if mech {
+        println!(
+            "  (mech: share of the eigenvector in the rotor's displacements; low values are controller modes)"
+        );
+    }
+}
+
+/// The `n` lowest oscillatory modes at `speed` (rad/s) by shift-invert Arnoldi.
+fn lowest_at(cfg: &RigConfig, speed: f64, n: usize) -> Result<analysis::LowestModes> {
+    if n == 0 {
+        bail!("--modes 0: ask for at least one mode");
+    }
+    let r = &cfg.rig;
+    let s = ambfdi::closed_loop::LoopStructure::new(&r.rotor, &r.bearings, speed)?;
+    let settings = analysis::LowestModesSettings {
+        n_modes: n,
+        ..Default::default()
+    };
+    Ok(analysis::lowest_modes(&s, &settings)?)
+}
+
+/// `model --modes N`.
+fn lowest_model(cfg: &RigConfig, speed: f64, n: usize, json: bool) -> Result<()> {
+    let r = &cfg.rig;
+    let low = lowest_at(cfg, speed, n)?;
+    let n_dof = 4 * r.rotor.n_nodes();
+    if json {
+        let v = json!({
+            "speed_rpm": ambfdi::rig::rad_s_to_rpm(speed),
+            "n_dof": n_dof,
+            "lowest_modes": n,
+            "stability_checked": false,
+            "modes": low.modes.iter().map(|md| json!({
+                "natural_frequency_hz": md.natural_frequency_hz,
+                "damped_frequency_hz": md.damped_frequency_hz,
+                "damping_ratio": md.damping_ratio,
+                "whirl": md.whirl,
+            })).collect::<Vec<_>>(),
+        });
+        print!("{}", json_text(&v));
+        return Ok(());
+    }
+    println!("{} ({})", r.name, cfg.source_name);
     println!(
-        "  (mech: share of the eigenvector in the rotor's displacements; low values are controller modes)"
+        "  closed loop at {:.1} rpm: {n_dof} DOF; the {} lowest modes (shift-invert Arnoldi, {} operator applications); stability not checked (run without --modes for every eigenvalue)",
+        ambfdi::rig::rad_s_to_rpm(speed),
+        low.modes.len(),
+        low.operator_applications
     );
+    println!();
+    print_modes(&low.modes, false);
     Ok(())
 }
 
@@ -183,6 +247,9 @@ pub fn campbell(a: CampbellArgs) -> Result<()> {
         num(parts[1], "TO")?,
         num(parts[2], "STEP")?,
     )?;
+    if let Some(n) = a.modes {
+        return lowest_campbell(&cfg, &speeds, n, a.json);
+    }
     let c = analysis::campbell(&cfg.rig, &speeds, false)?;
     if a.json {
         print!("{}", json_text(&serde_json::to_value(&c)?));
@@ -201,6 +268,41 @@ pub fn campbell(a: CampbellArgs) -> Result<()> {
             .filter(|m| m.mechanical_fraction > 1e-3)
             .take(12)
         {
+            println!(
+                "      {:>10.3} Hz  zeta {:>8.5}  {:?}",
+                md.damped_frequency_hz, md.damping_ratio, md.whirl
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `campbell --modes N`: the lowest modes at each speed.
+fn lowest_campbell(cfg: &RigConfig, speeds: &[f64], n: usize, json: bool) -> Result<()> {
+    use rayon::prelude::*;
+    let points: Result<Vec<(f64, analysis::LowestModes)>> = speeds
+        .par_iter()
+        .map(|&rpm| Ok((rpm, lowest_at(cfg, rpm_to_rad_s(rpm), n)?)))
+        .collect();
+    let points = points?;
+    if json {
+        let v = json!({
+            "lowest_modes": n,
+            "stability_checked": false,
+            "points": points.iter().map(|(rpm, low)| json!({
+                "speed_rpm": rpm,
+                "modes": low.modes,
+            })).collect::<Vec<_>>(),
+        });
+        print!("{}", json_text(&v));
+        return Ok(());
+    }
+    for (rpm, low) in &points {
+        println!(
+            "{rpm:>8.1} rpm  the {} lowest modes (stability not checked)",
+            low.modes.len()
+        );
+        for md in &low.modes {
             println!(
                 "      {:>10.3} Hz  zeta {:>8.5}  {:?}",
                 md.damped_frequency_hz, md.damping_ratio, md.whirl
