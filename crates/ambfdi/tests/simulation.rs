@@ -318,3 +318,78 @@ fn analytic_lagged_correlation_matches_the_discretisation() {
     }
     assert!(cov.lagged(&cl, -1.0).is_err());
 }
+
+/// Fails after `left` blocks.
+struct Failing {
+    left: usize,
+    seen: VecSink,
+}
+
+impl ambfdi::simulation::SampleSink for Failing {
+    fn accept(
+        &mut self,
+        k: u64,
+        t: f64,
+        y: &[f64],
+    ) -> Result<(), ambfdi::simulation::SimulationError> {
+        ambfdi::simulation::SampleSink::accept(&mut self.seen, k, t, y)
+    }
+
+    fn accept_block(
+        &mut self,
+        k0: u64,
+        rate: f64,
+        b: usize,
+        y: &[f64],
+    ) -> Result<(), ambfdi::simulation::SimulationError> {
+        if self.left == 0 {
+            return Err(ambfdi::simulation::SimulationError::Sink("full".into()));
+        }
+        self.left -= 1;
+        for s in 0..b {
+            let v: Vec<f64> = (0..y.len() / b).map(|c| y[c * b + s]).collect();
+            self.seen
+                .accept(k0 + s as u64, (k0 + s as u64) as f64 / rate, &v)?;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn pipelined_gives_the_same_bits_and_stops_on_a_sink_error() {
+    let rig = reference();
+    let cl = rig.closed_loop().unwrap();
+    let labels = vec!["z1".to_string(), "xc1_z1".to_string()];
+    let plan = SimulationPlan::new(&cl, &rig.excitation, &labels, View::True, 1e4).unwrap();
+    let options = RunOptions {
+        seed: 7,
+        n_samples: 5 * ambfdi::simulation::BLOCK as u64 + 17,
+        stationary_start: true,
+    };
+    let mut a = VecSink::default();
+    run(&plan, options, &mut a, &mut |_| {}).unwrap();
+    let mut b = VecSink::default();
+    ambfdi::simulation::run_pipelined(&plan, options, &mut b, &mut |_| {}).unwrap();
+    assert_eq!(a.y.len(), b.y.len());
+    for (x, y) in a.y.iter().zip(b.y.iter()) {
+        for (u, v) in x.iter().zip(y.iter()) {
+            assert_eq!(u.to_bits(), v.to_bits());
+        }
+    }
+    // A sink that fails early: an error, not a hang (the noise thread runs ahead and stops).
+    let long = RunOptions {
+        n_samples: 1000 * ambfdi::simulation::BLOCK as u64,
+        ..options
+    };
+    let mut f = Failing {
+        left: 2,
+        seen: VecSink::default(),
+    };
+    let e = ambfdi::simulation::run_pipelined(&plan, long, &mut f, &mut |_| {}).unwrap_err();
+    assert_eq!(e.to_string(), "full");
+    assert_eq!(f.seen.y.len(), 2 * ambfdi::simulation::BLOCK);
+    assert_eq!(
+        f.seen.y[ambfdi::simulation::BLOCK + 3],
+        a.y[ambfdi::simulation::BLOCK + 3]
+    );
+}

@@ -405,18 +405,15 @@ impl RecordSource for CsvSource {
         while !eof {
             // Fill the buffer to the slice length (keeping the unfinished line of the last one).
             let want = slice_len.max(buf.len() + (1 << 16));
-            let have = buf.len();
-            buf.resize(want, 0);
-            let mut got = have;
-            while got < want {
-                let n = self.file.read(&mut buf[got..]).map_err(os)?;
-                if n == 0 {
-                    eof = true;
-                    break;
-                }
-                got += n;
+            let more = (want - buf.len()) as u64;
+            // read_to_end appends without zeroing the buffer first.
+            let n = (&mut self.file)
+                .take(more)
+                .read_to_end(&mut buf)
+                .map_err(os)?;
+            if (n as u64) < more {
+                eof = true;
             }
-            buf.truncate(got);
             let whole = if eof {
                 buf.len()
             } else {

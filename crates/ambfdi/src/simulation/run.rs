@@ -169,6 +169,9 @@ pub fn run_pipelined(
                 k0 += b as u64;
             }
         });
+        // Owned here, so that an early return drops both ends and the noise thread stops
+        // (it is joined when the scope ends).
+        let (full_rx, empty_tx) = (full_rx, empty_tx);
         let mut stepper = plan.stepper.clone();
         let lost = || SimulationError::Settings("the noise thread stopped".into());
         let start = full_rx.recv().map_err(|_| lost())?;
@@ -178,7 +181,6 @@ pub fn run_pipelined(
         while k0 < options.n_samples {
             let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
             let eta = full_rx.recv().map_err(|_| lost())?;
-            // On an error the receivers are dropped on return, which stops the noise thread.
             out.block(plan, &mut stepper, k0, b, &eta, sink)?;
             let _ = empty_tx.send(eta);
             k0 += b as u64;
