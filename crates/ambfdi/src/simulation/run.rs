@@ -123,16 +123,17 @@ pub fn run(
     while k0 < options.n_samples {
         let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
         noise.block(k0, b, &mut eta);
-        out.block(plan, &mut stepper, k0, b, &eta, sink)?;
+        out.block(plan, k0, b, sink, |y| stepper.block(b, &eta, y))?;
         k0 += b as u64;
         progress(k0);
     }
     Ok(())
 }
 
-/// As [`run`], with the random numbers drawn on a second thread while this one steps the loop
-/// and feeds the sink: the same numbers in the same order, so the same samples to the bit as
-/// [`run`], in about the time of the slower of the two halves. For one long simulation on a
+/// As [`run`], with the random numbers and the modal input `G H` computed on a second thread
+/// while this one steps the loop and feeds the sink: the same numbers in the same order and the
+/// same products, so the same samples to the bit as [`run`], in about the time of the slower of
+/// the two halves. For one long simulation on a
 /// machine with a core to spare (many simulations at once are better run side by side).
 ///
 /// # Errors
@@ -148,22 +149,26 @@ pub fn run_pipelined(
     const DEPTH: usize = 8;
     let mut noise = Noise::new(plan, options);
     let n_in = noise.n_in;
+    let u_len = plan.stepper.input_len();
     let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(DEPTH);
     let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Vec<f64>>();
     for _ in 0..DEPTH {
-        let _ = empty_tx.send(vec![0.0; n_in * BLOCK]);
+        let _ = empty_tx.send(vec![0.0; u_len]);
     }
     std::thread::scope(|scope| {
+        // The noise thread: the normals and the modal input U = G H of every block.
         scope.spawn(move || {
             let _ = full_tx.send(noise.start());
+            let mut eta = vec![0.0; n_in * BLOCK];
             let mut k0 = 0u64;
             while k0 < options.n_samples {
                 let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
-                let Ok(mut eta) = empty_rx.recv() else {
+                let Ok(mut u) = empty_rx.recv() else {
                     return;
                 };
                 noise.block(k0, b, &mut eta);
-                if full_tx.send(eta).is_err() {
+                plan.stepper.input(b, &eta, &mut u);
+                if full_tx.send(u).is_err() {
                     return;
                 }
                 k0 += b as u64;
@@ -180,9 +185,9 @@ pub fn run_pipelined(
         let mut k0 = 0u64;
         while k0 < options.n_samples {
             let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
-            let eta = full_rx.recv().map_err(|_| lost())?;
-            out.block(plan, &mut stepper, k0, b, &eta, sink)?;
-            let _ = empty_tx.send(eta);
+            let u = full_rx.recv().map_err(|_| lost())?;
+            out.block(plan, k0, b, sink, |y| stepper.advance(b, &u, y))?;
+            let _ = empty_tx.send(u);
             k0 += b as u64;
             progress(k0);
         }
@@ -295,19 +300,18 @@ impl Outputs {
         }
     }
 
-    /// Step samples `k0..k0 + b` and feed them to the sink.
+    /// Step samples `k0..k0 + b` (`step` writes the stepper's outputs) and feed them to the sink.
     fn block(
         &mut self,
         plan: &SimulationPlan,
-        stepper: &mut super::stepper::BlockStepper,
         k0: u64,
         b: usize,
-        eta: &[f64],
         sink: &mut dyn SampleSink,
+        step: impl FnOnce(&mut [f64]),
     ) -> Result<(), SimulationError> {
         let nch = plan.channels.len();
         let y = &mut self.y[..nch * b];
-        stepper.block(b, eta, y);
+        step(y);
         // Unbalance response, superposed analytically: Re(Y e^{j w t}); the phase is computed
         // exactly at the start of each block and rotated within it.
         let (s0, c0) = (plan.omega * (k0 as f64 * plan.h)).sin_cos();

@@ -92,16 +92,38 @@ impl BlockStepper {
     /// sample order); `y` receives the outputs channel-major (`y[ch * b + s]`) of the states
     /// *before* each step, i.e. of samples 0..b of the block.
     pub fn block(&mut self, b: usize, eta: &[f64], y: &mut [f64]) {
-        let (k, r) = (self.k, self.r);
-        debug_assert!(b <= BLOCK && eta.len() >= r * b && y.len() >= self.nch * b);
-        let k2 = 2 * k;
+        let mut u = std::mem::take(&mut self.u);
+        self.input(b, eta, &mut u);
+        self.advance(b, &u, y);
+        self.u = u;
+    }
+
+    /// Values of the modal input `U = G H` of `b` samples (`2k x b`, column-major) from their
+    /// normals: the part of [`BlockStepper::block`] that does not depend on the state, so that
+    /// it can be computed ahead, on another thread.
+    pub fn input(&self, b: usize, eta: &[f64], u: &mut [f64]) {
+        let (k2, r) = (2 * self.k, self.r);
+        debug_assert!(b <= BLOCK && eta.len() >= r * b && u.len() >= k2 * b);
         if r > 0 {
             let h = faer::MatRef::from_column_major_slice(&eta[..r * b], r, b);
-            let u = faer::MatMut::from_column_major_slice_mut(&mut self.u[..k2 * b], k2, b);
+            let u = faer::MatMut::from_column_major_slice_mut(&mut u[..k2 * b], k2, b);
             matmul(u, Accum::Replace, self.g.as_ref(), h, 1.0, Par::Seq);
         } else {
-            self.u[..k2 * b].iter_mut().for_each(|v| *v = 0.0);
+            u[..k2 * b].iter_mut().for_each(|v| *v = 0.0);
         }
+    }
+
+    /// Length of the modal input of a block of [`BLOCK`] samples.
+    pub fn input_len(&self) -> usize {
+        2 * self.k * BLOCK
+    }
+
+    /// Step `b` samples from their modal input `u` (from [`BlockStepper::input`]); `y` as in
+    /// [`BlockStepper::block`].
+    pub fn advance(&mut self, b: usize, u: &[f64], y: &mut [f64]) {
+        let k = self.k;
+        let k2 = 2 * k;
+        debug_assert!(b <= BLOCK && u.len() >= k2 * b && y.len() >= self.nch * b);
         let (mr, mi) = (&self.mu_re[..], &self.mu_im[..]);
         let (zre, zim) = (&mut self.z_re[..], &mut self.z_im[..]);
         // Column s of zb holds the state of sample s; each column is computed from the one
@@ -118,7 +140,7 @@ impl BlockStepper {
             } else {
                 (&mut zre[..], &mut zim[..])
             };
-            let (ur, ui) = self.u[s * k2..(s + 1) * k2].split_at(k);
+            let (ur, ui) = u[s * k2..(s + 1) * k2].split_at(k);
             recurrence(mr, mi, zr, zi, ur, ui, nr, ni);
         }
         // Y^T (b x nch) = Z^T (b x 2k) * Ct (2k x nch), written channel-major into y.
