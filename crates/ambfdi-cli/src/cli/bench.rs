@@ -378,7 +378,7 @@ fn bench_simulation(b: &mut Bench, rig: &Rig) -> Result<()> {
         ),
     );
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs.clone(), 40_000)?;
-    let t0 = Instant::now();
+    let (t0, c0) = (Instant::now(), cpu_seconds());
     run_pipelined(
         &plan,
         RunOptions {
@@ -388,8 +388,13 @@ fn bench_simulation(b: &mut Bench, rig: &Rig) -> Result<()> {
         &mut acc,
         &mut |_| {},
     )?;
-    let dt = secs(t0);
+    let (dt, dc) = (secs(t0), cpu_seconds() - c0);
     let hour = 36e6 * dt / n as f64;
+    let note = format!(
+        "({:.2} M steps/s; {:.1} s of CPU per hour)",
+        n as f64 / dt / 1e6,
+        36e6 * dc / n as f64
+    );
     b.figure(
         "one hour of 10 kHz data simulated + correlated (normals on a 2nd thread)",
         hour,
@@ -397,7 +402,7 @@ fn bench_simulation(b: &mut Bench, rig: &Rig) -> Result<()> {
         format!("{hour:.1} s"),
         Some(8.0),
         Better::Lower,
-        "",
+        &note,
     );
     Ok(())
 }

@@ -145,16 +145,24 @@ pub fn run_pipelined(
     progress: &mut dyn FnMut(u64),
 ) -> Result<(), SimulationError> {
     check(options)?;
-    /// Blocks of random numbers in flight between the two threads.
-    const DEPTH: usize = 8;
+    /// Blocks per message (a few milliseconds of work, so that the hand-over, which can wait for
+    /// the scheduler on a busy machine, is rare) and messages in flight.
+    const BATCH: usize = 8;
+    const DEPTH: usize = 4;
     let mut noise = Noise::new(plan, options);
     let n_in = noise.n_in;
     let u_len = plan.stepper.input_len();
     let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(DEPTH);
     let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Vec<f64>>();
-    for _ in 0..DEPTH {
-        let _ = empty_tx.send(vec![0.0; u_len]);
+    for _ in 0..DEPTH + 1 {
+        let _ = empty_tx.send(vec![0.0; u_len * BATCH]);
     }
+    let blocks = |k0: u64| {
+        (0..BATCH)
+            .map(move |j| k0 + (j * BLOCK) as u64)
+            .take_while(move |&k| k < options.n_samples)
+            .map(move |k| (k, (options.n_samples - k).min(BLOCK as u64) as usize))
+    };
     std::thread::scope(|scope| {
         // The noise thread: the normals and the modal input U = G H of every block.
         scope.spawn(move || {
@@ -162,16 +170,18 @@ pub fn run_pipelined(
             let mut eta = vec![0.0; n_in * BLOCK];
             let mut k0 = 0u64;
             while k0 < options.n_samples {
-                let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
                 let Ok(mut u) = empty_rx.recv() else {
                     return;
                 };
-                noise.block(k0, b, &mut eta);
-                plan.stepper.input(b, &eta, &mut u);
+                for (j, (k, b)) in blocks(k0).enumerate() {
+                    noise.block(k, b, &mut eta);
+                    plan.stepper
+                        .input(b, &eta, &mut u[j * u_len..(j + 1) * u_len]);
+                }
                 if full_tx.send(u).is_err() {
                     return;
                 }
-                k0 += b as u64;
+                k0 += (BATCH * BLOCK) as u64;
             }
         });
         // Owned here, so that an early return drops both ends and the noise thread stops
@@ -184,12 +194,14 @@ pub fn run_pipelined(
         let mut out = Outputs::new(plan);
         let mut k0 = 0u64;
         while k0 < options.n_samples {
-            let b = (options.n_samples - k0).min(BLOCK as u64) as usize;
             let u = full_rx.recv().map_err(|_| lost())?;
-            out.block(plan, k0, b, sink, |y| stepper.advance(b, &u, y))?;
+            for (j, (k, b)) in blocks(k0).enumerate() {
+                let uj = &u[j * u_len..(j + 1) * u_len];
+                out.block(plan, k, b, sink, |y| stepper.advance(b, uj, y))?;
+                progress(k + b as u64);
+            }
             let _ = empty_tx.send(u);
-            k0 += b as u64;
-            progress(k0);
+            k0 += (BATCH * BLOCK) as u64;
         }
         Ok(())
     })
