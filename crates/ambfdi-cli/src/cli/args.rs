@@ -52,6 +52,9 @@ pub struct BenchArgs {
     /// figures compare across machines (an error says so).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Print every figure with its aim, the thread count and the load as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `ambfdi report`.
@@ -333,6 +336,10 @@ pub struct ModelArgs {
     /// Write the matrices (M, C, K, G, A, B) as JSON to this file (`-`: standard output).
     #[arg(long, value_name = "FILE")]
     pub export: Option<PathBuf>,
+    /// Only the N lowest oscillatory modes (shift-invert Arnoldi on the banded dynamic
+    /// stiffness, fast on large models); stability is then not checked.
+    #[arg(long, value_name = "N")]
+    pub modes: Option<usize>,
 }
 
 /// `ambfdi campbell`.
@@ -346,4 +353,8 @@ pub struct CampbellArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Only the N lowest oscillatory modes at each speed (shift-invert Arnoldi); stability is
+    /// then not checked.
+    #[arg(long, value_name = "N")]
+    pub modes: Option<usize>,
 }

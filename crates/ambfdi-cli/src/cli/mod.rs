@@ -90,7 +90,6 @@ pub fn error_text(e: &anyhow::Error) -> String {
 /// Parse the command line and run the subcommand; the exit code (0, or the verdict of
 /// `detect --exit-status`).
 pub fn run() -> Result<u8> {
-
     let cli = Cli::parse();
     let done = |r: Result<()>| r.map(|()| 0);
     match cli.command {

@@ -14,15 +14,12 @@ use super::progress::bar;
 use super::rig_check::{check_tables, faulty_rig, simulation_labels, stable_loop};
 use ambfdi::analysis::{InjectionDesign, covariance};
 use ambfdi::config::RigConfig;
-use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
+use ambfdi::correlation::{LaggedWindows, WindowedCorrelation};
 use ambfdi::record::{
-    CsvWriter, PhysicalLayout, SampleInfo, is_stdout, metadata_path, read_header, read_samples,
-    write_atomic,
+    PhysicalLayout, SampleInfo, is_stdout, metadata_path, read_header, read_samples, write_atomic,
 };
 use ambfdi::rig::Rig;
-use ambfdi::simulation::{
-    FanOut, RunOptions, SampleSink, SimulationError, SimulationPlan, VecSink, View, run,
-};
+use ambfdi::simulation::{FanOut, RunOptions, SimulationPlan, View, run_pipelined};
 
 /// Apply `--speed` and `--noise` to the rig.
 pub fn overridden_rig(cfg: &RigConfig, speed: Option<f64>, noise: Option<f64>) -> Result<Rig> {
@@ -165,7 +162,9 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     }
     if a.physical {
         if stream {
-            bail!("--physical writes a channel map and a sidecar beside the record; give --out a file");
+            bail!(
+                "--physical writes a channel map and a sidecar beside the record; give --out a file"
+            );
         }
         let at = Sampling { rate, seed, n };
         return simulate_physical(&a, &cfg, &rig, &base, design.as_ref(), at, &faults);
@@ -173,16 +172,16 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     if a.map.is_some() {
         bail!("--map applies with --physical (it names where the channel map is written)");
     }
-    let mut csv = CsvWriter::create(&a.out, &labels)?;
+    let mut out = ambfdi::record::create_writer(&a.out, &labels, rate)?;
     let pb = bar(n, "simulate");
     let options = RunOptions {
         seed,
         n_samples: n,
         stationary_start: true,
     };
-    run(&plan, options, &mut csv, &mut |k| pb.set_position(k))?;
+    run_pipelined(&plan, options, out.as_mut(), &mut |k| pb.set_position(k))?;
     pb.finish_and_clear();
-    csv.finish()?;
+    out.finish()?;
     if stream {
         eprintln!(
             "wrote {n} samples at {rate} Hz, {} channels, seed {seed} to standard output (no sidecar)",
@@ -282,7 +281,7 @@ fn simulate_physical(
     guard::output_file("--map", &map_path, false, &guard::config_inputs(&a.config))?;
     let mut w = layout.writer(&a.out, rig.speed)?;
     let pb = bar(n, "simulate");
-    run(
+    run_pipelined(
         &plan,
         RunOptions {
             seed,
@@ -348,23 +347,6 @@ fn print_injection(d: &InjectionDesign) {
     }
 }
 
-/// Keeps the selected channels of every sample of a window for lagged correlations.
-struct WindowBuffer {
-    window: u64,
-    current: VecSink,
-    done: Vec<VecSink>,
-}
-
-impl SampleSink for WindowBuffer {
-    fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
-        self.current.accept(k, t, y)?;
-        if self.current.t.len() as u64 == self.window {
-            self.done.push(std::mem::take(&mut self.current));
-        }
-        Ok(())
-    }
-}
-
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     guard::no_config(
         "correlate",
@@ -396,13 +378,19 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     }
     let mut acc = WindowedCorrelation::new(labels.clone(), pairs.clone(), window)?;
     let lag_pairs = lag_pairs(a.pairs.as_deref(), &labels)?;
-    let mut buf = WindowBuffer {
-        window,
-        current: VecSink::default(),
-        done: Vec::new(),
-    };
-    let info = if a.max_lag.is_some() {
-        let mut fan = FanOut(vec![&mut acc, &mut buf]);
+    // Lagged correlations (printed with --json) window by window: one window in memory.
+    let mut lagged = a
+        .max_lag
+        .filter(|s| a.json && s.is_finite() && *s >= 0.0)
+        .map(|s| {
+            LaggedWindows::new(
+                lag_pairs.clone(),
+                window as usize,
+                (s * rate).round() as usize,
+            )
+        });
+    let info = if let Some(l) = lagged.as_mut() {
+        let mut fan = FanOut(vec![&mut acc, l]);
         read_samples(path, map.as_ref(), Some(&labels), &mut fan)?
     } else {
         read_samples(path, map.as_ref(), Some(&labels), &mut acc)?
@@ -428,7 +416,7 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
         info,
         window,
         acc,
-        buf,
+        lagged,
     };
     if a.json {
         print!("{}", json_text(&c.json(&a, &lag_pairs, max_lag)));
@@ -466,7 +454,7 @@ struct Correlated {
     info: SampleInfo,
     window: u64,
     acc: WindowedCorrelation,
-    buf: WindowBuffer,
+    lagged: Option<LaggedWindows>,
 }
 
 impl Correlated {
@@ -500,15 +488,15 @@ impl Correlated {
                     "samples": win.samples,
                     "R": rows(&self.matrix(&win.values)),
                 });
-                if let (Some(m), Some(data)) = (max_lag, self.buf.done.get(w)) {
+                let done = self.lagged.as_ref().and_then(|l| l.windows.get(w));
+                if let (Some(_), Some(data)) = (max_lag, done) {
                     let lagged: Vec<serde_json::Value> = lag_pairs
                         .iter()
-                        .map(|&(i, j)| {
-                            let xa: Vec<f64> = data.y.iter().map(|r| r[i]).collect();
-                            let xb: Vec<f64> = data.y.iter().map(|r| r[j]).collect();
+                        .zip(data.iter())
+                        .map(|(&(i, j), r)| {
                             json!({
                                 "a": labels[i], "b": labels[j],
-                                "R": lagged_correlation(&xa, &xb, m).into_iter().map(json_f64).collect::<Vec<_>>(),
+                                "R": r.iter().copied().map(json_f64).collect::<Vec<_>>(),
                             })
                         })
                         .collect();

@@ -7,7 +7,7 @@ mod spectra;
 mod welch;
 mod window;
 
-pub use lagged::{direct as lagged_correlation_direct, lagged_correlation};
+pub use lagged::{LaggedWindows, direct as lagged_correlation_direct, lagged_correlation};
 pub use spectra::{LineSpectra, LineSpectrumSink};
 pub use welch::{AveragedSpectra, WelchSink};
 pub use window::{WindowCorrelations, WindowedCorrelation};

@@ -325,6 +325,30 @@ impl OutputFile {
         }
     }
 
+    /// Move the write position of a file (flushing what is buffered first).
+    ///
+    /// # Errors
+    /// [`IoError::Content`] for standard output, which cannot seek; [`IoError::Os`].
+    pub fn seek(&mut self, to: std::io::SeekFrom) -> Result<(), IoError> {
+        use std::io::Seek;
+        let path = self.path.clone();
+        let w = self.w.as_mut().ok_or_else(|| {
+            os(
+                &path,
+                std::io::Error::other("the output file was already committed"),
+            )
+        })?;
+        w.flush().map_err(|e| os(&path, e))?;
+        match w.get_mut() {
+            Sink::File(f) => f.seek(to).map(|_| ()).map_err(|e| os(&path, e)),
+            Sink::Stdout(_) => Err(IoError::Content {
+                path: "standard output".into(),
+                message: "this format cannot be streamed (its header is written last); give a file"
+                    .into(),
+            }),
+        }
+    }
+
     /// Write bytes, naming the target in an error.
     ///
     /// # Errors

@@ -93,29 +93,80 @@ impl BlockStepper {
     /// sample order); `y` receives the outputs channel-major (`y[ch * b + s]`) of the states
     /// *before* each step, i.e. of samples 0..b of the block.
     pub fn block(&mut self, b: usize, eta: &[f64], y: &mut [f64]) {
-        let (k, r) = (self.k, self.r);
-        debug_assert!(b <= BLOCK && eta.len() >= r * b && y.len() >= self.nch * b);
-        let k2 = 2 * k;
+        let mut u = std::mem::take(&mut self.u);
+        self.input(b, eta, &mut u);
+        self.advance(b, &u, y);
+        self.u = u;
+    }
+
+    /// Values of the modal input `U = G H` of `b` samples (`2k x b`, column-major) from their
+    /// normals: the part of [`BlockStepper::block`] that does not depend on the state, so that
+    /// it can be computed ahead, on another thread.
+    pub fn input(&self, b: usize, eta: &[f64], u: &mut [f64]) {
+        let (k2, r) = (2 * self.k, self.r);
+        debug_assert!(b <= BLOCK && eta.len() >= r * b && u.len() >= k2 * b);
         if r > 0 {
-            mul_into(&mut self.u, &self.g, eta, b);
+            mul_into(u, &self.g, eta, b);
         } else {
-            self.u[..k2 * b].iter_mut().for_each(|v| *v = 0.0);
+            u[..k2 * b].iter_mut().for_each(|v| *v = 0.0);
         }
+    }
+
+    /// Length of the modal input of a block of [`BLOCK`] samples.
+    pub fn input_len(&self) -> usize {
+        2 * self.k * BLOCK
+    }
+
+    /// Step `b` samples from their modal input `u` (from [`BlockStepper::input`]); `y` as in
+    /// [`BlockStepper::block`].
+    pub fn advance(&mut self, b: usize, u: &[f64], y: &mut [f64]) {
+        let k = self.k;
+        let k2 = 2 * k;
+        debug_assert!(b <= BLOCK && u.len() >= k2 * b && y.len() >= self.nch * b);
         let (mr, mi) = (&self.mu_re[..], &self.mu_im[..]);
         let (zre, zim) = (&mut self.z_re[..], &mut self.z_im[..]);
+        // Column s of zb holds the state of sample s; each column is computed from the one
+        // before it (no copies), the state after the block goes back to z.
+        if b > 0 {
+            self.zb[..k].copy_from_slice(zre);
+            self.zb[k..k2].copy_from_slice(zim);
+        }
         for s in 0..b {
-            let zcol = &mut self.zb[s * k2..(s + 1) * k2];
-            zcol[..k].copy_from_slice(zre);
-            zcol[k..].copy_from_slice(zim);
-            let ucol = &self.u[s * k2..(s + 1) * k2];
-            let (ur, ui) = ucol.split_at(k);
-            for i in 0..k {
-                let (zr, zi) = (zre[i], zim[i]);
-                zre[i] = mr[i] * zr - mi[i] * zi + ur[i];
-                zim[i] = mr[i] * zi + mi[i] * zr + ui[i];
-            }
+            let (done, next) = self.zb.split_at_mut((s + 1) * k2);
+            let (zr, zi) = done[s * k2..].split_at(k);
+            let (nr, ni) = if s + 1 < b {
+                next[..k2].split_at_mut(k)
+            } else {
+                (&mut zre[..], &mut zim[..])
+            };
+            let (ur, ui) = u[s * k2..(s + 1) * k2].split_at(k);
+            recurrence(mr, mi, zr, zi, ur, ui, nr, ni);
         }
         // Y^T (b x nch) = Z^T (b x 2k) * Ct (2k x nch), written channel-major into y.
         tr_mul_into(y, &self.zb, b, &self.ct);
+    }
+}
+
+/// One step of the diagonal recurrence `z' = mu z + u` for every complex mode (real and imaginary
+/// parts apart), in the same operations and order as a scalar loop.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn recurrence(
+    mr: &[f64],
+    mi: &[f64],
+    zr: &[f64],
+    zi: &[f64],
+    ur: &[f64],
+    ui: &[f64],
+    nr: &mut [f64],
+    ni: &mut [f64],
+) {
+    let k = mr.len();
+    let (zr, zi, ur, ui) = (&zr[..k], &zi[..k], &ur[..k], &ui[..k]);
+    let (nr, ni) = (&mut nr[..k], &mut ni[..k]);
+    for i in 0..k {
+        nr[i] = mr[i] * zr[i] - mi[i] * zi[i] + ur[i];
+        ni[i] = mr[i] * zi[i] + mi[i] * zr[i] + ui[i];
     }
 }
