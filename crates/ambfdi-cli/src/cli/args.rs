@@ -219,9 +219,13 @@ pub struct SimulateArgs {
     pub faults: Vec<String>,
     #[command(flatten)]
     pub inject: InjectArgs,
-    /// Output CSV file (a `.meta.json` sidecar is written beside it).
-    #[arg(long, value_name = "F.csv")]
+    /// Output record, in the format of its extension: .csv, .mat (MATLAB level 5), .h5
+    /// (HDF5), .parquet (with the `parquet` feature); a `.meta.json` sidecar is written beside it.
+    #[arg(long, value_name = "F.csv|F.mat|F.h5|F.parquet")]
     pub out: std::path::PathBuf,
+    /// Record format instead of the extension's: csv, mat, mat73 (MATLAB v7.3), h5, parquet.
+    #[arg(long, value_name = "FORMAT")]
+    pub format: Option<String>,
 }
 
 /// `ambfdi correlate`.
@@ -275,9 +279,16 @@ pub struct ConfigArg {
 /// `ambfdi rig`.
 #[derive(Debug, Args)]
 pub struct RigArgs {
-    /// `default` prints the embedded rig file; `check` parses a rig file and summarises it.
-    #[arg(value_parser = ["default", "check"])]
+    /// `default` prints the embedded rig file; `check` parses a rig file and summarises it;
+    /// `from-ross ROTOR.toml|.json` converts a rotor saved by ROSS (`rotor.save`) to a rig file.
+    #[arg(value_parser = ["default", "check", "from-ross"])]
     pub action: String,
+    /// The ROSS rotor file (`from-ross`).
+    #[arg(value_name = "ROTOR.toml|.json")]
+    pub file: Option<PathBuf>,
+    /// Write the converted rig file here instead of printing it (`from-ross`).
+    #[arg(long, value_name = "RIG.toml")]
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     pub config: ConfigArg,
 }

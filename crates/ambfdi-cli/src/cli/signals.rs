@@ -13,7 +13,7 @@ use ambfdi::analysis::covariance;
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{WindowedCorrelation, lagged_correlation};
 use ambfdi::record::{
-    CsvWriter, SampleInfo, metadata_path, read_header, read_samples, write_atomic,
+    RecordFormat, SampleInfo, create_writer, metadata_path, read_header, read_samples, write_atomic,
 };
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{
@@ -172,7 +172,14 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
             );
         }
     }
-    let mut csv = CsvWriter::create(&a.out, &labels)?;
+    let format =
+        match a.format.as_deref() {
+            None => None,
+            Some(f) => Some(RecordFormat::parse(f).with_context(|| {
+                format!("--format {f}: expected csv, mat, mat73, h5 or parquet")
+            })?),
+        };
+    let mut out = create_writer(&a.out, &labels, format)?;
     let pb = bar(n, "simulate");
     run(
         &plan,
@@ -181,11 +188,11 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
             n_samples: n,
             stationary_start: true,
         },
-        &mut csv,
+        out.as_mut(),
         &mut |k| pb.set_position(k),
     )?;
     pb.finish_and_clear();
-    csv.finish()?;
+    out.finish()?;
     let meta = json!({
         "tool": "ambfdi",
         "version": env!("CARGO_PKG_VERSION"),

@@ -3,10 +3,12 @@
 
 mod build;
 mod detector;
+mod ross;
 pub mod schema;
 
 pub use build::build_rig;
 pub use detector::{detector_settings, faults, injection_settings};
+pub use ross::{RossConversion, from_ross};
 pub use schema::RigFile;
 
 use std::path::Path;

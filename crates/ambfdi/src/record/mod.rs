@@ -1,23 +1,49 @@
-//! Records: the time-series CSV format (`t,<channel labels>`), its metadata sidecar, atomic writes,
-//! and [`Record::read`], which reduces a file to the evidence a detector diagnoses.
+//! Records: the time-series formats (CSV, MATLAB .mat v5 and v7.3, HDF5, Parquet with the
+//! `parquet` feature; `docs/record-formats.md`), the metadata sidecar, atomic writes, and
+//! [`Record::read`] / [`Record::from_source`], which reduce a record to the evidence a detector
+//! diagnoses.
 
 mod csv_out;
 mod csv_source;
+#[cfg(feature = "hdf5")]
+mod hdf5;
+#[cfg(feature = "hdf5")]
+mod hdf5_out;
+mod layout;
+mod mat5;
+mod mat5_out;
+mod memory;
 mod native;
 mod open;
 mod output;
+#[cfg(feature = "parquet")]
+mod parquet;
 mod read;
 mod source;
+mod table;
+mod writer;
 
 pub use csv_out::{CsvWriter, metadata_path};
 pub use csv_source::CsvSource;
-pub use native::{NativeHeader, SampleInfo, open_native, read_header, read_samples};
-pub use open::open_source;
+#[cfg(feature = "hdf5")]
+pub use hdf5::Hdf5Source;
+#[cfg(feature = "hdf5")]
+pub use hdf5_out::{Hdf5Flavour, Hdf5Writer, write_hdf5, write_mat73};
+pub use mat5::{Mat5Source, is_mat73};
+pub use mat5_out::{Mat5Writer, write_mat5};
+pub use memory::MemorySource;
+pub use native::{
+    NativeHeader, SampleInfo, check_native, native_columns, open_native, read_header, read_samples,
+};
+pub use open::{RecordFormat, create_writer, open_source};
 pub use output::{OutputFile, write_atomic};
+#[cfg(feature = "parquet")]
+pub use parquet::{ParquetSource, ParquetWriter, write_parquet};
 pub use read::{ReadNote, ReadOptions, Record, Sidecar};
 pub use source::{
     BLOCK_ROWS, Block, Flow, RecordSource, TimeBase, Timeline, probe_rate, stream_samples,
 };
+pub use writer::{ColumnBuffer, RecordWriter};
 
 /// Errors reading a record for a detector.
 #[derive(Debug, thiserror::Error)]

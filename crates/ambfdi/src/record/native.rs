@@ -36,10 +36,19 @@ pub struct NativeHeader {
 /// [`IoError`] for a missing file, a bad header, or no `t` column first.
 pub fn open_native(path: &Path) -> Result<Box<dyn RecordSource>, IoError> {
     let src = open_source(path)?;
+    check_native(src.as_ref())?;
+    Ok(src)
+}
+
+/// Check that a source has the native layout: the time column `t` first, then channels.
+///
+/// # Errors
+/// [`IoError::Format`] naming the source.
+pub fn check_native(src: &dyn RecordSource) -> Result<(), IoError> {
     let cols = src.columns();
     if cols.first().map(String::as_str) != Some("t") {
         return Err(IoError::Format {
-            path: path.display().to_string(),
+            path: src.name().to_string(),
             line: 1,
             message: format!(
                 "the header must start with the time column `t`, found `{}` (a record with other column names needs a channel map, --map)",
@@ -49,12 +58,40 @@ pub fn open_native(path: &Path) -> Result<Box<dyn RecordSource>, IoError> {
     }
     if cols.len() < 2 {
         return Err(IoError::Format {
-            path: path.display().to_string(),
+            path: src.name().to_string(),
             line: 1,
             message: "the header names no channel after `t`".into(),
         });
     }
-    Ok(src)
+    Ok(())
+}
+
+/// The column indices of the channels `want` in a native source.
+///
+/// # Errors
+/// [`IoError::Format`] naming the channels the source lacks.
+pub fn native_columns(src: &dyn RecordSource, want: &[String]) -> Result<Vec<usize>, IoError> {
+    let have = &src.columns()[1..];
+    let missing: Vec<&String> = want.iter().filter(|w| !have.contains(w)).collect();
+    if !missing.is_empty() {
+        return Err(IoError::Format {
+            path: src.name().to_string(),
+            line: 1,
+            message: format!(
+                "the data lack the column(s) {} (they have: {})",
+                missing
+                    .iter()
+                    .map(|s| format!("`{s}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                have.join(", ")
+            ),
+        });
+    }
+    Ok(want
+        .iter()
+        .map(|w| 1 + have.iter().position(|h| h == w).unwrap_or(0))
+        .collect())
 }
 
 /// The channels and rate of a native record.
@@ -81,28 +118,10 @@ pub fn read_samples(
     sink: &mut dyn SampleSink,
 ) -> Result<SampleInfo, IoError> {
     let mut src = open_native(path)?;
-    let have = src.columns()[1..].to_vec();
-    let want: Vec<String> = labels.map(|l| l.to_vec()).unwrap_or_else(|| have.clone());
-    let missing: Vec<&String> = want.iter().filter(|w| !have.contains(w)).collect();
-    if !missing.is_empty() {
-        return Err(IoError::Format {
-            path: path.display().to_string(),
-            line: 1,
-            message: format!(
-                "the data lack the column(s) {} (they have: {})",
-                missing
-                    .iter()
-                    .map(|s| format!("`{s}`"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                have.join(", ")
-            ),
-        });
-    }
-    let idx: Vec<usize> = want
-        .iter()
-        .map(|w| 1 + have.iter().position(|h| h == w).unwrap_or(0))
-        .collect();
+    let want: Vec<String> = labels
+        .map(|l| l.to_vec())
+        .unwrap_or_else(|| src.columns()[1..].to_vec());
+    let idx = native_columns(src.as_ref(), &want)?;
     let t = stream_samples(src.as_mut(), TimeBase::Column(0), &idx, sink)?;
     Ok(SampleInfo {
         labels: want,
