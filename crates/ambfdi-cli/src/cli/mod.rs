@@ -7,6 +7,7 @@ mod model;
 mod output;
 mod progress;
 mod report;
+mod ross;
 mod signals;
 mod study;
 

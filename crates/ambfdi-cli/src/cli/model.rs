@@ -31,6 +31,7 @@ pub fn rig(a: RigArgs) -> Result<()> {
             print!("{}", config::DEFAULT_RIG);
             Ok(())
         }
+        "from-ross" => super::ross::from_ross_cmd(&a),
         _ => {
             let cfg = load(&a.config)?;
             let r = &cfg.rig;
