@@ -256,7 +256,8 @@ impl SampleSink for WindowBuffer {
 
 pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
     let path: &Path = &a.data;
-    let header = read_header(path)?.labels;
+    let probe = read_header(path)?;
+    let header = probe.labels;
     let labels: Vec<String> = match a.channels.as_deref() {
         None => header.clone(),
         Some(list) => list.split(',').map(|s| s.trim().to_string()).collect(),
@@ -268,7 +269,7 @@ pub fn correlate_cmd(a: CorrelateArgs) -> Result<()> {
         );
     }
     let pairs = WindowedCorrelation::all_pairs(labels.len());
-    let rate = probe_rate(path)?;
+    let rate = probe.rate_hz;
     let window = (a.window * rate).round() as u64;
     if window < 1 {
         bail!(
@@ -453,37 +454,4 @@ impl Correlated {
             }
         }
     }
-}
-
-/// The sample rate of a CSV file from its first two rows.
-fn probe_rate(path: &Path) -> Result<f64> {
-    use std::io::BufRead;
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut lines = std::io::BufReader::new(f).lines();
-    let _ = lines.next();
-    let mut times = Vec::new();
-    for (i, l) in lines.take(2).enumerate() {
-        let l = l?;
-        let t: f64 = l
-            .split(',')
-            .next()
-            .unwrap_or("")
-            .trim()
-            .parse()
-            .with_context(|| {
-                format!(
-                    "{}, line {}: the time is not a number",
-                    path.display(),
-                    i + 2
-                )
-            })?;
-        times.push(t);
-    }
-    if times.len() < 2 || times[1] <= times[0] {
-        bail!(
-            "{}: at least two samples with increasing time are needed",
-            path.display()
-        );
-    }
-    Ok(1.0 / (times[1] - times[0]))
 }

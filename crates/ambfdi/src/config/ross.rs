@@ -112,7 +112,9 @@ pub fn from_ross(text: &str, json: bool, source: &str) -> Result<RossConversion,
     } else {
         toml::from_str(text).map_err(|e| invalid(source, format!("TOML: {}", e.message())))?
     };
-    let mut notes = Vec::new();
+    let mut notes = vec![
+        "ROSS's axial and torsional degrees of freedom (ambfdi models the lateral ones; ROSS's axial and torsional modes have no counterpart)".to_string(),
+    ];
     let els = elements(&doc, source, &mut notes)?;
     let mut out = String::new();
     let version = doc

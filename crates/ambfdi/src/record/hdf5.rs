@@ -214,21 +214,22 @@ impl RecordSource for Hdf5Source {
     ) -> Result<u64, IoError> {
         let mut loaded: HashMap<usize, Vec<f64>> = HashMap::new();
         let mut data: Vec<Vec<f64>> = Vec::with_capacity(columns.len());
-        for &c in columns {
+        for (k, &c) in columns.iter().enumerate() {
             let ch = &self.chans[c];
-            let v = match loaded.entry(ch.array) {
-                std::collections::hash_map::Entry::Occupied(o) => o.into_mut(),
-                std::collections::hash_map::Entry::Vacant(e) => {
-                    let ds = self
-                        .file
-                        .dataset(&self.paths[ch.array])
-                        .map_err(|e| h5(&self.name, e))?;
-                    e.insert(ds.read_f64().map_err(|e| h5(&self.name, e))?)
-                }
-            };
-            data.push(match ch.part {
-                Part::Whole => v.clone(),
-                part => extract(v, &self.arrays[ch.array].dims, part),
+            if let std::collections::hash_map::Entry::Vacant(e) = loaded.entry(ch.array) {
+                let ds = self
+                    .file
+                    .dataset(&self.paths[ch.array])
+                    .map_err(|e| h5(&self.name, e))?;
+                e.insert(ds.read_f64().map_err(|e| h5(&self.name, e))?);
+            }
+            // The dataset's last use among the selected channels takes it without a copy.
+            let last = !columns[k + 1..]
+                .iter()
+                .any(|&o| self.chans[o].array == ch.array);
+            data.push(match (ch.part, last) {
+                (Part::Whole, true) => loaded.remove(&ch.array).unwrap_or_default(),
+                (part, _) => extract(&loaded[&ch.array], &self.arrays[ch.array].dims, part),
             });
         }
         let names: Vec<&str> = columns.iter().map(|&c| self.columns[c].as_str()).collect();
