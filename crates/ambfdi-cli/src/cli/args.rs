@@ -244,10 +244,14 @@ pub struct SimulateArgs {
     /// With --physical: where to write the channel map (default: `F.map.toml` beside the record).
     #[arg(long, value_name = "M.toml")]
     pub map: Option<std::path::PathBuf>,
-    /// Output CSV file (a `.meta.json` sidecar is written beside it); `-` streams the CSV to
-    /// standard output (no sidecar).
-    #[arg(long, value_name = "F.csv")]
+    /// Output record, in the format of its extension: .csv, .bin (this tool's binary format),
+    /// .mat (MATLAB level 5), .h5 (HDF5), .parquet (with the `parquet` feature); a `.meta.json`
+    /// sidecar is written beside it. `-` streams CSV to standard output (no sidecar).
+    #[arg(long, value_name = "F.csv|F.bin|F.mat|F.h5|F.parquet")]
     pub out: std::path::PathBuf,
+    /// Record format instead of the extension's: csv, bin, mat, mat73 (MATLAB v7.3), h5, parquet.
+    #[arg(long, value_name = "FORMAT")]
+    pub format: Option<String>,
     /// Write a CSV file larger than 2 GiB (estimated from duration, rate and channels).
     #[arg(long)]
     pub force: bool,
@@ -312,12 +316,16 @@ pub struct ConfigArg {
 pub struct RigArgs {
     /// `default` prints the embedded rig file; `check` builds a rig file as `simulate` and
     /// `train` do (faults, closed loop and its stability over the training speeds, test signals,
-    /// detector tables) and summarises it.
-    #[arg(value_parser = ["default", "check"])]
+    /// detector tables) and summarises it; `from-ross ROTOR.toml|.json` converts a rotor saved by
+    /// ROSS (`rotor.save`) to a rig file.
+    #[arg(value_parser = ["default", "check", "from-ross"])]
     pub action: String,
-    /// The rig file to check (or give it with --config).
+    /// The rig file to check, or the ROSS rotor file (`from-ross`).
     #[arg(value_name = "FILE")]
     pub file: Option<PathBuf>,
+    /// Write the converted rig file here instead of printing it (`from-ross`).
+    #[arg(long, value_name = "RIG.toml")]
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     pub config: ConfigArg,
 }

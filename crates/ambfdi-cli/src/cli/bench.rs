@@ -493,7 +493,7 @@ fn bench_records(b: &mut Bench, rig: &Rig, detector: &ambfdi::diagnosis::Detecto
     let result = (|| -> Result<()> {
         for ext in ["csv", "bin"] {
             let path = dir.join(format!("rec.{ext}"));
-            let mut w = ambfdi::record::create_writer(&path, &labels, 1e4)?;
+            let mut w = ambfdi::record::create_writer(&path, &labels, 1e4, None)?;
             let options = RunOptions {
                 seed: 2,
                 n_samples: rows,

@@ -11,6 +11,7 @@ mod output;
 mod progress;
 mod report;
 mod rig_check;
+mod ross;
 mod signals;
 mod study;
 

@@ -241,6 +241,16 @@ fn check_path(a: &RigArgs) -> Result<Option<PathBuf>> {
 }
 
 pub fn rig(a: RigArgs) -> Result<()> {
+    if a.action == "from-ross" {
+        return super::ross::from_ross_cmd(&a);
+    }
+    if let Some(out) = &a.out {
+        bail!(
+            "--out {}: only `rig from-ross` writes a file (rig {} prints to standard output)",
+            out.display(),
+            a.action
+        );
+    }
     if a.action == "default" {
         if let Some(f) = a.file.as_ref().or(a.config.config.as_ref()) {
             bail!(

@@ -16,7 +16,8 @@ use ambfdi::analysis::{InjectionDesign, covariance};
 use ambfdi::config::RigConfig;
 use ambfdi::correlation::{LaggedWindows, WindowedCorrelation};
 use ambfdi::record::{
-    PhysicalLayout, SampleInfo, is_stdout, metadata_path, read_header, read_samples, write_atomic,
+    PhysicalLayout, RecordFormat, SampleInfo, create_writer, is_stdout, metadata_path, read_header,
+    read_samples, write_atomic,
 };
 use ambfdi::rig::Rig;
 use ambfdi::simulation::{FanOut, RunOptions, SimulationPlan, View, run_pipelined};
@@ -172,7 +173,13 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     if a.map.is_some() {
         bail!("--map applies with --physical (it names where the channel map is written)");
     }
-    let mut out = ambfdi::record::create_writer(&a.out, &labels, rate)?;
+    let format = match a.format.as_deref() {
+        None => None,
+        Some(f) => Some(RecordFormat::parse(f).with_context(|| {
+            format!("--format {f}: expected csv, bin, mat, mat73, h5 or parquet")
+        })?),
+    };
+    let mut out = create_writer(&a.out, &labels, rate, format)?;
     let pb = bar(n, "simulate");
     let options = RunOptions {
         seed,

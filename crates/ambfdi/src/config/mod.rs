@@ -3,12 +3,14 @@
 
 mod build;
 mod detector;
+mod ross;
 pub mod schema;
 
 pub use build::{MAX_CONTROLLER_ORDER, MAX_ELEMENTS, MAX_SPEED_RPM, MAX_STATES, build_rig};
 pub use detector::{
     SimulationDefaults, detector_settings, faults, injection_settings, simulation_defaults,
 };
+pub use ross::{RossConversion, from_ross};
 pub use schema::RigFile;
 
 use std::path::Path;
@@ -213,7 +215,10 @@ pub const MAX_RIG_FILE_BYTES: u64 = 16 << 20;
 
 /// A rig file's text, reading at most [`MAX_RIG_FILE_BYTES`] (so that `/dev/zero` or a huge file
 /// is an error, not all the memory).
-fn read_bounded(p: &Path) -> Result<String, ConfigError> {
+///
+/// # Errors
+/// [`ConfigError::Io`], or [`ConfigError::Invalid`] for a larger file.
+pub fn read_bounded(p: &Path) -> Result<String, ConfigError> {
     use std::io::Read;
     let io = |source| ConfigError::Io {
         path: p.display().to_string(),

@@ -315,7 +315,7 @@ impl OutputFile {
     ///
     /// # Errors
     /// [`IoError::Os`] when the file was already committed.
-    pub fn writer(&mut self) -> Result<&mut dyn Write, IoError> {
+    pub fn writer(&mut self) -> Result<&mut (dyn Write + Send), IoError> {
         match self.w.as_mut() {
             Some(w) => Ok(w),
             None => Err(os(
