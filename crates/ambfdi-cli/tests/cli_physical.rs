@@ -115,7 +115,9 @@ fn exit_statuses_and_map_errors() {
     let o = detect(&det, &rec, &map, &[]);
     assert_eq!(o.status.code(), Some(4), "{}", stdout(&o));
     assert!(
-        stdout(&o).contains("train with test signals"),
+        stdout(&o)
+            .to_lowercase()
+            .contains("train with test signals"),
         "{}",
         stdout(&o)
     );

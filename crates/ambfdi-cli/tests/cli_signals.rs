@@ -192,9 +192,9 @@ fn correlate_rejects_bad_data() {
             vec!["line 1", "`t`"],
         ),
         (
-            "jump.csv",
-            good.replace("0.0002,", "0.0005,"),
-            vec!["line 4", "uniform"],
+            "back.csv",
+            good.replace("0.0002,", "0.00005,"),
+            vec!["line 4", "increase"],
         ),
     ];
     for (name, text, needles) in cases {

@@ -1,6 +1,7 @@
 //! Every rig file the README shows builds, and its closed loop is stable: a ```toml block with a
-//! `[material]` table is a whole rig file; a smaller one (a controller table) is tried as the
-//! controller of the last `[[bearing]]` entry of the whole one before it.
+//! `[material]` table is a whole rig file; a block with `[[channel]]` entries is a channel map,
+//! which must parse; a smaller one (a controller table) is tried as the controller of the last
+//! `[[bearing]]` entry of the whole one before it.
 
 fn toml_blocks(text: &str) -> Vec<String> {
     let mut blocks = Vec::new();
@@ -62,6 +63,10 @@ fn the_readme_rigs_are_stable() {
         if b.contains("[material]") {
             check(b, &name);
             whole = Some(b.clone());
+        } else if b.contains("[[channel]]") {
+            let map = ambfdi::record::ChannelMap::parse(b, &name)
+                .unwrap_or_else(|e| panic!("{name}: {e}\n{b}"));
+            assert!(map.channels.len() >= 2, "{name}");
         } else {
             let w = whole
                 .as_ref()

@@ -491,7 +491,7 @@ fn bench_records(b: &mut Bench, rig: &Rig, detector: &ambfdi::diagnosis::Detecto
     let secs_rec = if b.quick { 8.0 } else { 32.0 };
     let rows = (secs_rec * 1e4) as u64;
     let result = (|| -> Result<()> {
-        for ext in ["csv", "bin"] {
+        for ext in ["csv", "bin", "mat", "h5"] {
             let path = dir.join(format!("rec.{ext}"));
             let mut w = ambfdi::record::create_writer(&path, &labels, 1e4, None)?;
             let options = RunOptions {
@@ -509,26 +509,22 @@ fn bench_records(b: &mut Bench, rig: &Rig, detector: &ambfdi::diagnosis::Detecto
                 src.stream(&all, &mut |_| Ok(ambfdi::record::Flow::Continue))?;
                 Ok(())
             })?;
-            let (what, value, unit, aim) = if ext == "csv" {
-                (
+            let mb = size as f64 / 1e6;
+            let (what, value, unit, aim) = match ext {
+                "csv" => (
                     format!(
-                        "CSV read and parsed ({secs_rec} s, {cols} columns, {:.0} MB): rows/s",
-                        size as f64 / 1e6
+                        "CSV read and parsed ({secs_rec} s, {cols} columns, {mb:.0} MB): rows/s"
                     ),
                     rows as f64 / t / 1e6,
                     "M rows/s",
                     2.0,
-                )
-            } else {
-                (
-                    format!(
-                        "binary read ({secs_rec} s, {cols} columns, {:.0} MB): values/s",
-                        size as f64 / 1e6
-                    ),
+                ),
+                _ => (
+                    format!("{ext} read ({secs_rec} s, {cols} columns, {mb:.0} MB): values/s"),
                     (rows * cols as u64) as f64 / t / 1e6,
                     "M values/s",
                     20.0,
-                )
+                ),
             };
             b.figure(
                 &what,
@@ -539,26 +535,111 @@ fn bench_records(b: &mut Bench, rig: &Rig, detector: &ambfdi::diagnosis::Detecto
                 Better::Higher,
                 "",
             );
-            let t = best(2, || {
-                let record = ambfdi::record::Record::read(&path, detector, &Default::default())?;
-                ambfdi::diagnosis::diagnose(detector, &record)?;
-                Ok(())
-            })?;
-            let hour = 3600.0 * t / secs_rec;
-            b.figure(
-                &format!("an hour of 10 kHz data diagnosed from {ext} (extrapolated)"),
-                hour,
-                "s",
-                format!("{hour:.1} s"),
-                (ext == "bin").then_some(30.0),
-                Better::Lower,
-                "",
-            );
+            if ext == "csv" || ext == "bin" {
+                let hour = diagnosed_hour(&path, detector, &Default::default(), secs_rec)?;
+                b.figure(
+                    &format!("an hour of 10 kHz data diagnosed from {ext} (extrapolated)"),
+                    hour,
+                    "s",
+                    format!("{hour:.1} s"),
+                    (ext == "bin").then_some(30.0),
+                    Better::Lower,
+                    "",
+                );
+            }
         }
+        bench_logger_record(b, rig, detector, &dir, secs_rec)?;
         Ok(())
     })();
     let _ = std::fs::remove_dir_all(&dir);
     result
+}
+
+/// Seconds to read and diagnose an hour of such records, extrapolated from one of `secs_rec` s.
+fn diagnosed_hour(
+    path: &std::path::Path,
+    detector: &ambfdi::diagnosis::Detector,
+    options: &ambfdi::record::ReadOptions,
+    secs_rec: f64,
+) -> Result<f64> {
+    let t = best(2, || {
+        let record = ambfdi::record::Record::read(path, detector, options)?;
+        ambfdi::diagnosis::diagnose(detector, &record)?;
+        Ok(())
+    })?;
+    Ok(3600.0 * t / secs_rec)
+}
+
+/// A logger's record (sensor volts, coil milliamperes, a keyphasor) read through its channel
+/// map: the controller states and velocities derived, against the same record with them logged.
+fn bench_logger_record(
+    b: &mut Bench,
+    rig: &Rig,
+    detector: &ambfdi::diagnosis::Detector,
+    dir: &std::path::Path,
+    secs_rec: f64,
+) -> Result<()> {
+    use ambfdi::record::{ChannelMap, PhysicalLayout, ReadOptions};
+    let cl = rig.closed_loop()?;
+    let layout = PhysicalLayout::of(
+        &cl,
+        &[],
+        &ambfdi::config::detector_settings(&config::parse(DEFAULT_RIG, "reference")?)?
+            .measured_extra,
+    );
+    let plan = SimulationPlan::new(&cl, &rig.excitation, &layout.signals(), View::Sensor, 1e4)?;
+    let path = dir.join("logger.csv");
+    let mut w = layout.writer(&path, rig.speed)?;
+    let options = RunOptions {
+        seed: 2,
+        n_samples: (secs_rec * 1e4) as u64,
+        stationary_start: true,
+    };
+    run_pipelined(&plan, options, &mut w, &mut |_| {})?;
+    w.finish()?;
+    let map = ChannelMap::parse(&layout.map_text(), "the logger's map")?;
+    let read = ReadOptions {
+        map: Some(map),
+        ..Default::default()
+    };
+    // Reading and diagnosing less parsing: derivation, evidence and diagnosis for the logger's
+    // record; evidence and diagnosis alone for the native one. Their difference is the derivation.
+    let native_path = dir.join("rec.csv");
+    let logger = diagnosed_hour(&path, detector, &read, secs_rec)?;
+    let native = diagnosed_hour(&native_path, detector, &Default::default(), secs_rec)?;
+    let derivation =
+        (logger - parsed_hour(&path, secs_rec)?) - (native - parsed_hour(&native_path, secs_rec)?);
+    b.figure(
+        "an hour of a logger's CSV diagnosed through its map (states derived)",
+        logger,
+        "s",
+        format!("{logger:.1} s"),
+        None,
+        Better::Lower,
+        "",
+    );
+    let share = 100.0 * derivation / logger;
+    b.figure(
+        "  of which deriving controller states and velocities, share",
+        share,
+        "%",
+        format!("{share:.1} %"),
+        Some(20.0),
+        Better::Lower,
+        &format!("({derivation:.1} s per hour of record)"),
+    );
+    Ok(())
+}
+
+/// Seconds to open and parse every column of an hour of such records (extrapolated).
+fn parsed_hour(path: &std::path::Path, secs_rec: f64) -> Result<f64> {
+    let t = best(2, || {
+        let mut src = ambfdi::record::open_source(path)?;
+        let all: Vec<usize> = (0..src.columns().len()).collect();
+        src.stream(&all, &mut |_| Ok(ambfdi::record::Flow::Continue))?;
+        Ok(())
+    })?;
+    Ok(3600.0 * t / secs_rec)
 }
 
 fn bench_active(b: &mut Bench, rig: &Rig) -> Result<()> {
