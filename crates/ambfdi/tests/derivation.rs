@@ -62,6 +62,7 @@ fn worst_difference(faults: &str, rate: f64, seconds: f64) -> f64 {
             sink.accept(k as u64, k as f64 / rate, &row[OUT.len()..])
                 .unwrap();
         }
+        sink.finish().unwrap();
     }
     let t: Vec<Vec<f64>> = truth.y[lag..lag + derived.y.len()]
         .iter()

@@ -602,13 +602,7 @@ fn bench_logger_record(
         map: Some(map),
         ..Default::default()
     };
-    // Reading and diagnosing less parsing: derivation, evidence and diagnosis for the logger's
-    // record; evidence and diagnosis alone for the native one. Their difference is the derivation.
-    let native_path = dir.join("rec.csv");
     let logger = diagnosed_hour(&path, detector, &read, secs_rec)?;
-    let native = diagnosed_hour(&native_path, detector, &Default::default(), secs_rec)?;
-    let derivation =
-        (logger - parsed_hour(&path, secs_rec)?) - (native - parsed_hour(&native_path, secs_rec)?);
     b.figure(
         "an hour of a logger's CSV diagnosed through its map (states derived)",
         logger,
@@ -618,6 +612,7 @@ fn bench_logger_record(
         Better::Lower,
         "",
     );
+    let derivation = derivation_hour(rig, detector, secs_rec)?;
     let share = 100.0 * derivation / logger;
     b.figure(
         "  of which deriving controller states and velocities, share",
@@ -631,12 +626,38 @@ fn bench_logger_record(
     Ok(())
 }
 
-/// Seconds to open and parse every column of an hour of such records (extrapolated).
-fn parsed_hour(path: &std::path::Path, secs_rec: f64) -> Result<f64> {
+/// Seconds to derive an hour of the detector's channels from sensor outputs and probes held in
+/// memory (the derivation alone: no parsing, no evidence).
+fn derivation_hour(
+    rig: &Rig,
+    detector: &ambfdi::diagnosis::Detector,
+    secs_rec: f64,
+) -> Result<f64> {
+    use ambfdi::simulation::{Derivation, DerivingSink, FanOut, SampleSink, VecSink};
+    let cl = rig.closed_loop()?;
+    let mut inputs: Vec<String> = cl
+        .axes()
+        .iter()
+        .map(|a| format!("sensor:{}", a.id.label()))
+        .collect();
+    inputs.extend(["y3".to_string(), "z3".to_string()]);
+    let plan = SimulationPlan::new(&cl, &rig.excitation, &inputs, View::Sensor, 1e4)?;
+    let mut rec = VecSink::default();
+    let options = RunOptions {
+        seed: 3,
+        n_samples: (secs_rec * 1e4) as u64,
+        stationary_start: true,
+    };
+    run_pipelined(&plan, options, &mut rec, &mut |_| {})?;
+    let outputs = detector.record_channels();
     let t = best(2, || {
-        let mut src = ambfdi::record::open_source(path)?;
-        let all: Vec<usize> = (0..src.columns().len()).collect();
-        src.stream(&all, &mut |_| Ok(ambfdi::record::Flow::Continue))?;
+        let d = Derivation::plan(&cl, &inputs, &outputs, 1e4)?;
+        let mut none = FanOut(Vec::new());
+        let mut sink = DerivingSink::new(d, &mut none);
+        for (k, y) in rec.y.iter().enumerate() {
+            sink.accept(k as u64, rec.t[k], y)?;
+        }
+        sink.finish()?;
         Ok(())
     })?;
     Ok(3600.0 * t / secs_rec)

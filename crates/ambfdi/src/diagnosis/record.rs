@@ -215,6 +215,7 @@ pub fn simulate_windows_derived(
             &mut sink,
             &mut |_| {},
         )?;
+        sink.finish()?;
     }
     acc.finish();
     Ok(WindowValues {

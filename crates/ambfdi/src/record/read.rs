@@ -513,8 +513,15 @@ fn stream_through(
         });
     }
     let mut deriving = DerivingSink::new(plan, sink);
-    let mut to_si = ToSi::new(factors, &mut deriving);
-    stream_samples(src, layout.time, &columns, &mut to_si)
+    let timeline = {
+        let mut to_si = ToSi::new(factors, &mut deriving);
+        stream_samples(src, layout.time, &columns, &mut to_si)?
+    };
+    deriving.finish().map_err(|e| IoError::Content {
+        path: src.name().to_string(),
+        message: e.to_string(),
+    })?;
+    Ok(timeline)
 }
 
 /// What a record lacks: for a native record the columns; through a map what each group of

@@ -273,13 +273,21 @@ fn cubic_hold(
     Ok((phi, g))
 }
 
+/// Samples handed on to the inner sink at a time.
+const OUT_BLOCK: usize = 512;
+
 /// A sample sink that derives the detector's channels from recorded inputs and feeds them to
-/// another sink, in the order of [`Derivation::outputs`].
+/// another sink, in the order of [`Derivation::outputs`], in blocks: call
+/// [`DerivingSink::finish`] after the last sample to hand on the rest.
 pub struct DerivingSink<'a> {
     plan: Derivation,
     inner: &'a mut dyn SampleSink,
+    /// Per replay: `phi` row-major (`n x n`) and the four `g` columns, flat.
+    phi: Vec<Vec<f64>>,
+    g: Vec<[Vec<f64>; 4]>,
     /// Replay states, at the latest sample each has reached.
-    x: Vec<DVector<f64>>,
+    x: Vec<Vec<f64>>,
+    next: Vec<f64>,
     /// The last four sensor inputs of each replay, oldest first.
     v: Vec<[f64; 4]>,
     /// The last five rows of every channel (a ring by sample index).
@@ -288,24 +296,52 @@ pub struct DerivingSink<'a> {
     seen: u64,
     /// Samples emitted.
     emitted: u64,
-    out: Vec<f64>,
+    /// Outputs not yet handed on, channel-major with stride [`OUT_BLOCK`], and how many samples
+    /// it holds; `block` compacts a partial one for the hand-over.
+    pending: Vec<f64>,
+    fill: usize,
+    block: Vec<f64>,
 }
 
 impl<'a> DerivingSink<'a> {
     /// Derive with `plan` into `inner`.
     pub fn new(plan: Derivation, inner: &'a mut dyn SampleSink) -> Self {
         let n = plan.channels.len();
+        let phi = plan
+            .replays
+            .iter()
+            .map(|r| {
+                let k = r.controller.order();
+                (0..k * k).map(|e| r.phi[(e / k, e % k)]).collect()
+            })
+            .collect();
+        let g = plan
+            .replays
+            .iter()
+            .map(|r| std::array::from_fn(|j| r.g[j].iter().copied().collect()))
+            .collect();
+        let order = plan
+            .replays
+            .iter()
+            .map(|r| r.controller.order())
+            .max()
+            .unwrap_or(0);
         DerivingSink {
+            phi,
+            g,
             x: plan
                 .replays
                 .iter()
-                .map(|r| DVector::zeros(r.controller.order()))
+                .map(|r| vec![0.0; r.controller.order()])
                 .collect(),
+            next: vec![0.0; order],
             v: vec![[0.0; 4]; plan.replays.len()],
             ring: vec![vec![0.0; n]; 5],
             seen: 0,
             emitted: 0,
-            out: vec![0.0; plan.outputs],
+            pending: vec![0.0; plan.outputs * OUT_BLOCK],
+            fill: 0,
+            block: Vec::new(),
             plan,
             inner,
         }
@@ -314,6 +350,51 @@ impl<'a> DerivingSink<'a> {
     /// Samples emitted so far.
     pub fn emitted(&self) -> u64 {
         self.emitted
+    }
+
+    /// Hand the samples not yet handed on to the inner sink (after the last sample).
+    ///
+    /// # Errors
+    /// The inner sink's.
+    pub fn finish(&mut self) -> Result<(), SimulationError> {
+        let (nout, b) = (self.plan.outputs, self.fill);
+        if nout == 0 || b == 0 {
+            return Ok(());
+        }
+        self.fill = 0;
+        let k0 = self.emitted - b as u64;
+        if b == OUT_BLOCK {
+            return self
+                .inner
+                .accept_block(k0, self.plan.rate_hz, b, &self.pending);
+        }
+        self.block.clear();
+        for c in 0..nout {
+            self.block
+                .extend_from_slice(&self.pending[c * OUT_BLOCK..c * OUT_BLOCK + b]);
+        }
+        self.inner
+            .accept_block(k0, self.plan.rate_hz, b, &self.block)
+    }
+
+    /// Advance replay `r` by one sample: `x <- phi x + sum_j g_j v_j` (the cubic hold).
+    fn advance(&mut self, r: usize) {
+        let x = &mut self.x[r];
+        let k = x.len();
+        let (phi, g, v) = (&self.phi[r], &self.g[r], &self.v[r]);
+        let next = &mut self.next[..k];
+        for (i, out) in next.iter_mut().enumerate() {
+            let row = &phi[i * k..(i + 1) * k];
+            let mut acc = 0.0;
+            for (p, xj) in row.iter().zip(x.iter()) {
+                acc += p * xj;
+            }
+            for (gj, vj) in g.iter().zip(v.iter()) {
+                acc += vj * gj[i];
+            }
+            *out = acc;
+        }
+        x.copy_from_slice(next);
     }
 
     fn step(&mut self, y: &[f64]) -> Result<(), SimulationError> {
@@ -326,20 +407,16 @@ impl<'a> DerivingSink<'a> {
             }
         }
         // With sample n in, each replay reaches sample n - 1 (its cubic needs v[n]).
-        for (r, rep) in self.plan.replays.iter().enumerate() {
+        for r in 0..self.plan.replays.len() {
             let v = &mut self.v[r];
             v.rotate_left(1);
-            v[3] = y[rep.input];
+            v[3] = y[self.plan.replays[r].input];
             if n == 0 {
                 // The sample before the first: the first, held.
                 v[2] = v[3];
             }
             if n >= 2 {
-                let mut next = &rep.phi * &self.x[r];
-                for (g, vj) in rep.g.iter().zip(v.iter()) {
-                    next.axpy(*vj, g, 1.0);
-                }
-                self.x[r] = next;
+                self.advance(r);
             }
         }
         if n >= 1 {
@@ -349,8 +426,14 @@ impl<'a> DerivingSink<'a> {
                     Op::ReplayState(r, k) => self.ring[slot][c] = self.x[*r][*k],
                     Op::ReplayOutput(r) => {
                         let rep = &self.plan.replays[*r];
-                        self.ring[slot][c] =
-                            rep.controller.c.dot(&self.x[*r]) + rep.controller.d * self.v[*r][2];
+                        let cx: f64 = rep
+                            .controller
+                            .c
+                            .iter()
+                            .zip(self.x[*r].iter())
+                            .map(|(a, b)| a * b)
+                            .sum();
+                        self.ring[slot][c] = cx + rep.controller.d * self.v[*r][2];
                     }
                     _ => {}
                 }
@@ -376,12 +459,15 @@ impl<'a> DerivingSink<'a> {
         if m < 2 + self.plan.discard {
             return Ok(());
         }
-        self.out
-            .copy_from_slice(&self.ring[m % 5][..self.plan.outputs]);
-        let t = self.emitted as f64 * h;
-        let k = self.emitted;
+        for (c, v) in self.ring[m % 5][..self.plan.outputs].iter().enumerate() {
+            self.pending[c * OUT_BLOCK + self.fill] = *v;
+        }
+        self.fill += 1;
         self.emitted += 1;
-        self.inner.accept(k, t, &self.out)
+        if self.fill == OUT_BLOCK {
+            self.finish()?;
+        }
+        Ok(())
     }
 }
 
@@ -391,6 +477,7 @@ impl SampleSink for DerivingSink<'_> {
     }
 
     fn discontinuity(&mut self) -> Result<(), SimulationError> {
+        self.finish()?;
         self.seen = 0;
         for x in self.x.iter_mut() {
             x.fill(0.0);
