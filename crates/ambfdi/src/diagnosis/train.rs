@@ -11,6 +11,7 @@ use super::detector::{AxisNominal, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION, Det
 use super::msd::network_msd;
 use super::signature::signature_table;
 use crate::bearing::Bearing;
+use crate::closed_loop::ClosedLoop;
 use crate::residual::{
     AxisEquations, CorrRef, MeasurementSet, NetworkSpec, TrainingSettings, generate_training_set,
     paper_networks, train_networks,
@@ -75,45 +76,7 @@ pub fn train_detector(
     let cl = rig.closed_loop()?;
     cl.require_stable()?;
     let measured = MeasurementSet::default_for(&cl, &settings.measured_extra);
-    for l in &settings.measured_extra {
-        if cl.state_index(l).is_none() {
-            return Err(DiagnosisError::Settings(format!(
-                "[measurement] extra: `{l}` is not a state of this rig"
-            )));
-        }
-    }
-    let mut specs: Vec<NetworkSpec> = Vec::new();
-    if !settings.no_paper_networks {
-        for axis in rig.amb_axes() {
-            let eqs = AxisEquations::derive(&cl, axis, &measured)?;
-            specs.extend(paper_networks(&eqs, &cl));
-        }
-    }
-    for s in &settings.user_networks {
-        if specs.iter().any(|x| x.name == s.name) {
-            return Err(DiagnosisError::Settings(format!(
-                "network name `{}` is used twice",
-                s.name
-            )));
-        }
-        specs.push(s.clone());
-    }
-    if specs.is_empty() {
-        return Err(DiagnosisError::Settings(
-            "no networks to train (the rig has no AMB axis?)".into(),
-        ));
-    }
-    for s in &specs {
-        s.validate(&cl, &measured.labels)?;
-    }
-    let mut corrs: Vec<CorrRef> = Vec::new();
-    for s in &specs {
-        for c in s.correlations() {
-            if !corrs.contains(&c) {
-                corrs.push(c);
-            }
-        }
-    }
+    let (specs, corrs) = network_specs(rig, &cl, settings, &measured)?;
     let tick = || progress(Stage::Samples);
     let ts = &settings.training;
     // With test signals, the detector is trained for the machine as it runs: the periodic
@@ -236,6 +199,56 @@ pub fn train_detector(
     d.expected_rms = expected_rms(rig, &channels, &signals);
     d.seal();
     Ok(d)
+}
+
+/// The networks a detector trains (the paper's per AMB axis, eq. 11-14, and the rig file's own)
+/// and every correlation they read, each once.
+fn network_specs(
+    rig: &Rig,
+    cl: &ClosedLoop,
+    settings: &DetectorSettings,
+    measured: &MeasurementSet,
+) -> Result<(Vec<NetworkSpec>, Vec<CorrRef>), DiagnosisError> {
+    for l in &settings.measured_extra {
+        if cl.state_index(l).is_none() {
+            return Err(DiagnosisError::Settings(format!(
+                "[measurement] extra: `{l}` is not a state of this rig"
+            )));
+        }
+    }
+    let mut specs: Vec<NetworkSpec> = Vec::new();
+    if !settings.no_paper_networks {
+        for axis in rig.amb_axes() {
+            let eqs = AxisEquations::derive(cl, axis, measured)?;
+            specs.extend(paper_networks(&eqs, cl));
+        }
+    }
+    for s in &settings.user_networks {
+        if specs.iter().any(|x| x.name == s.name) {
+            return Err(DiagnosisError::Settings(format!(
+                "network name `{}` is used twice",
+                s.name
+            )));
+        }
+        specs.push(s.clone());
+    }
+    if specs.is_empty() {
+        return Err(DiagnosisError::Settings(
+            "no networks to train (the rig has no AMB axis?)".into(),
+        ));
+    }
+    for s in &specs {
+        s.validate(cl, &measured.labels)?;
+    }
+    let mut corrs: Vec<CorrRef> = Vec::new();
+    for s in &specs {
+        for c in s.correlations() {
+            if !corrs.contains(&c) {
+                corrs.push(c);
+            }
+        }
+    }
+    Ok((specs, corrs))
 }
 
 /// RMS of each channel on the healthy model at its nominal excitation and 30 % noise (true view),
