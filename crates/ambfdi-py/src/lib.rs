@@ -496,13 +496,17 @@ impl Detector {
     ) -> PyResult<Bound<'py, PyAny>> {
         let map = match map {
             None => None,
-            Some(m) => Some(if let Ok(p) = m.extract::<PathBuf>() {
-                ChannelMap::load(&p).map_err(err)?
-            } else {
-                let text: String = m.extract().map_err(|_| {
-                    bad("map= takes the path of a channel map (TOML) or its text".into())
-                })?;
-                ChannelMap::parse(&text, "<map>").map_err(err)?
+            // A string with a line break is the map's text; anything else names its file.
+            Some(m) => Some(match m.extract::<String>() {
+                Ok(text) if text.contains('\n') => {
+                    ChannelMap::parse(&text, "<map>").map_err(err)?
+                }
+                _ => {
+                    let p: PathBuf = m.extract().map_err(|_| {
+                        bad("map= takes the path of a channel map (TOML) or its text".into())
+                    })?;
+                    ChannelMap::load(&p).map_err(err)?
+                }
             }),
         };
         let options = ReadOptions {

@@ -133,7 +133,7 @@ def test_errors_are_exceptions_with_the_librarys_message(detector_file, tmp_path
     with pytest.raises(ambfdi.AmbfdiError):
         ambfdi.Rig.from_toml(tmp_path / "missing.toml")
     det = ambfdi.Detector.load(detector_file)
-    with pytest.raises(ambfdi.AmbfdiError, match="lacks the channels"):
+    with pytest.raises(ambfdi.AmbfdiError, match="lack the channel"):
         det.detect({"t": np.arange(100) / 1e4, "z1": np.zeros(100)})
     with pytest.raises(ambfdi.AmbfdiError, match="sample rate"):
         det.detect({"t": np.arange(100) / 1e3, **{c: np.zeros(100) for c in det.channels}})

@@ -39,7 +39,9 @@ def test_natural_frequencies_within_half_a_percent(tmp_path, ext):
     rig = tmp_path / "rig.toml"
     r = cli("rig", "from-ross", src, "--out", rig)
     assert "no magnetic bearing" in r.stderr
-    cli("rig", "check", "--config", rig)
+    # Undamped (cxx = 0) and without an AMB: a model of it, but not a loop a detector can use.
+    chk = cli("rig", "check", "--config", rig, check=False)
+    assert chk.returncode == 2 and "unstable" in chk.stderr, chk.stderr
     ross_hz = np.sort(rotor.run_modal(speed=0, num_modes=24).wn) / (2 * math.pi)
     ours = np.sort(ambfdi_frequencies(rig))[:6]
     assert len(ours) == 6
