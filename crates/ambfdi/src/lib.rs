@@ -78,6 +78,8 @@ pub mod diagnosis;
 
 pub mod config;
 
+/// Online monitoring: windowed decisions over a stream, CUSUM, alarms.
+pub mod monitor;
 pub mod record;
 
 pub mod study;

@@ -8,7 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The library's top-level modules, lowest first. A module may use only those before it.
-const ORDER: [&str; 17] = [
+const ORDER: [&str; 18] = [
     "linalg",
     "rotor",
     "bearing",
@@ -24,6 +24,7 @@ const ORDER: [&str; 17] = [
     "fault",
     "diagnosis",
     "record",
+    "monitor",
     "config",
     "study",
 ];

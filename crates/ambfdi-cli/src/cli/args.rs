@@ -34,6 +34,8 @@ pub enum Command {
     Equations(EquationsArgs),
     /// Diagnose a recorded CSV file with a trained detector.
     Detect(DetectArgs),
+    /// Watch a stream of samples: a decision per window, alarms with a calibrated false-alarm rate.
+    Monitor(MonitorArgs),
     /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
     Reproduce(ReproduceArgs),
     /// Measure the speed figures (model, Lyapunov, simulation, training, study) on this machine.
@@ -234,6 +236,10 @@ pub struct SimulateArgs {
     /// A fault, e.g. `sensor-gain:z1=16000` (repeatable; added to the rig file's [[fault]]).
     #[arg(long = "fault", value_name = "KIND:LOC=VALUE")]
     pub faults: Vec<String>,
+    /// Start the faults at this time (s): the healthy loop until then, the faulty one after,
+    /// the state carried over (a stream that goes from healthy to faulty).
+    #[arg(long, allow_negative_numbers = true, value_name = "T")]
+    pub fault_at: Option<f64>,
     #[command(flatten)]
     pub inject: InjectArgs,
     /// Write the record as a real machine's logger would: sensor outputs (V, the sensor view),
@@ -365,4 +371,39 @@ pub struct CampbellArgs {
     /// then not checked.
     #[arg(long, value_name = "N")]
     pub modes: Option<usize>,
+}
+
+/// `ambfdi monitor`.
+#[derive(Debug, Args)]
+pub struct MonitorArgs {
+    /// The detector file written by `ambfdi train`.
+    #[arg(long, value_name = "D.json")]
+    pub detector: std::path::PathBuf,
+    /// The stream: a CSV file in the `simulate` format (`t`, then the channels), or `-` for
+    /// standard input; read as the samples arrive.
+    #[arg(long, value_name = "FILE|-")]
+    pub data: std::path::PathBuf,
+    /// A channel map (not yet taken by `monitor`: an error says so).
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
+    /// Keep reading at the end of the file (a file that grows), polling every 100 ms.
+    #[arg(long)]
+    pub follow: bool,
+    /// Target mean time between false alarms (h), which sets the CUSUM thresholds.
+    #[arg(
+        long,
+        default_value_t = 1000.0,
+        allow_negative_numbers = true,
+        value_name = "H"
+    )]
+    pub false_alarm_hours: f64,
+    /// Measurement view of the stream's bearing displacements: `true` or `sensor`.
+    #[arg(long)]
+    pub view: Option<String>,
+    /// Window length (s); the calibration window when absent.
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    pub window: Option<f64>,
+    /// One JSON object per line (windows, alarms, clears) instead of text.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -6,6 +6,7 @@ mod detector;
 mod guard;
 mod interrupt;
 mod model;
+mod monitor;
 mod options;
 mod output;
 mod progress;
@@ -103,6 +104,7 @@ pub fn run() -> Result<u8> {
         Command::Train(a) => done(detector::train_cmd(a)),
         Command::Equations(a) => done(detector::equations_cmd(a)),
         Command::Detect(a) => detector::detect_cmd(a),
+        Command::Monitor(a) => done(monitor::monitor_cmd(a)),
         Command::Reproduce(a) => done(study::reproduce_cmd(a)),
         Command::Bench(a) => done(bench::bench_cmd(a)),
         Command::Report(a) => done(report::report_cmd(a)),

@@ -20,7 +20,7 @@ use ambfdi::record::{
     read_samples, write_atomic,
 };
 use ambfdi::rig::Rig;
-use ambfdi::simulation::{FanOut, RunOptions, SimulationPlan, View, run_pipelined};
+use ambfdi::simulation::{FanOut, RunOptions, SimulationPlan, View, run_pipelined, run_switched};
 
 /// Apply `--speed` and `--noise` to the rig.
 pub fn overridden_rig(cfg: &RigConfig, speed: Option<f64>, noise: Option<f64>) -> Result<Rig> {
@@ -161,7 +161,11 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
     if let Some(d) = &design {
         print_injection(d);
     }
+    let switch = fault_switch(&a, &cfg, &base, &faults, &labels, view, rate, &signals, n)?;
     if a.physical {
+        if switch.is_some() {
+            bail!("--fault-at applies to a record of the states, not with --physical");
+        }
         if stream {
             bail!(
                 "--physical writes a channel map and a sidecar beside the record; give --out a file"
@@ -186,7 +190,14 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         n_samples: n,
         stationary_start: true,
     };
-    run_pipelined(&plan, options, out.as_mut(), &mut |k| pb.set_position(k))?;
+    match &switch {
+        Some((healthy, at)) => {
+            run_switched(healthy, &plan, *at, options, out.as_mut(), &mut |k| {
+                pb.set_position(k)
+            })?
+        }
+        None => run_pipelined(&plan, options, out.as_mut(), &mut |k| pb.set_position(k))?,
+    }
     pb.finish_and_clear();
     out.finish()?;
     if stream {
@@ -216,6 +227,7 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         },
         "excitation": rig.excitation,
         "faults": faults.iter().map(|f| f.to_grammar()).collect::<Vec<_>>(),
+        "fault_at_s": switch.as_ref().map(|(_, k)| *k as f64 / rate),
         "injection": design.as_ref().map(|d| json!({
             "settings": d.settings,
             "period_samples": d.period,
@@ -238,6 +250,41 @@ pub fn simulate_cmd(a: SimulateArgs) -> Result<()> {
         metadata_path(&a.out).display()
     );
     Ok(())
+}
+
+/// `--fault-at T`: the healthy loop's plan and the sample where the faulty loop takes over,
+/// `round(T * rate)`.
+#[allow(clippy::too_many_arguments)]
+fn fault_switch(
+    a: &SimulateArgs,
+    cfg: &RigConfig,
+    base: &Rig,
+    faults: &[ambfdi::fault::Fault],
+    labels: &[String],
+    view: View,
+    rate: f64,
+    signals: &[ambfdi::excitation::TestSignal],
+    n: u64,
+) -> Result<Option<(SimulationPlan, u64)>> {
+    let Some(t) = a.fault_at else {
+        return Ok(None);
+    };
+    if !(t.is_finite() && t >= 0.0) {
+        bail!("--fault-at {t}: expected a time in s, >= 0");
+    }
+    if faults.is_empty() {
+        bail!("--fault-at {t}: there is no fault to start (give --fault or a [[fault]] table)");
+    }
+    let at = (t * rate).round();
+    if at > n as f64 {
+        bail!(
+            "--fault-at {t} s is after the end of the record ({} s)",
+            n as f64 / rate
+        );
+    }
+    let cl = stable_loop(cfg, base, "")?;
+    let plan = SimulationPlan::with_injection(&cl, &base.excitation, labels, view, rate, signals)?;
+    Ok(Some((plan, at as u64)))
 }
 
 /// The rate, seed and sample count of a simulation.

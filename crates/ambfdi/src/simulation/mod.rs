@@ -10,6 +10,7 @@ mod physical;
 mod plan;
 mod run;
 mod stepper;
+mod switch;
 
 pub use channels::{Channel, ChannelKind, View, build_channels, default_channel_labels};
 pub use dense::DenseStepper;
@@ -20,6 +21,7 @@ pub use physical::{Physical, SiUnit};
 pub use plan::{NOISE_FACTOR_TOLERANCE, NOISE_RANK_CUTOFF, PlanInfo, SimulationPlan};
 pub use run::{FanOut, RunOptions, SampleSink, VecSink, run, run_pipelined};
 pub use stepper::{BLOCK, BlockStepper};
+pub use switch::run_switched;
 
 use crate::analysis::AnalysisError;
 use crate::bearing::AxisId;

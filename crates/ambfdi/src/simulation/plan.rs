@@ -67,6 +67,8 @@ pub struct SimulationPlan {
     pub c_b: DMatrix<f64>,
     /// Harmonic output amplitudes per channel: `y_h = Re(Y e^{j w t})`.
     pub harmonic: Vec<Complex<f64>>,
+    /// Harmonic (unbalance) response of every state, physical coordinates: `x_h = Re(X e^{j w t})`.
+    pub harmonic_state: nalgebra::DVector<Complex<f64>>,
     /// Unbalance frequency (rad/s).
     pub omega: f64,
     /// Figures of merit.
@@ -211,6 +213,7 @@ impl SimulationPlan {
             qd_factor_b,
             c_b,
             harmonic,
+            harmonic_state: x,
             omega: cl.speed(),
             info,
             signals: signals.to_vec(),

@@ -224,7 +224,7 @@ pub fn run_pipelined(
     })
 }
 
-fn check(options: RunOptions) -> Result<(), SimulationError> {
+pub(super) fn check(options: RunOptions) -> Result<(), SimulationError> {
     if options.n_samples == 0 {
         return Err(SimulationError::Settings(
             "a simulation needs at least one sample".into(),
@@ -235,17 +235,17 @@ fn check(options: RunOptions) -> Result<(), SimulationError> {
 
 /// The random (and known) inputs of the stepper: one seeded generator, drawn in a fixed order
 /// (the stationary start first, then every sample's normals).
-struct Noise<'a> {
+pub(super) struct Noise<'a> {
     plan: &'a SimulationPlan,
     rng: Xoshiro256PlusPlus,
     stationary: bool,
     /// Inputs per sample: `r` normals, then the test signals' values.
-    n_in: usize,
+    pub(super) n_in: usize,
     r: usize,
 }
 
 impl<'a> Noise<'a> {
-    fn new(plan: &'a SimulationPlan, options: RunOptions) -> Self {
+    pub(super) fn new(plan: &'a SimulationPlan, options: RunOptions) -> Self {
         let n_in = plan.stepper.noise_rank();
         Noise {
             plan,
@@ -256,8 +256,21 @@ impl<'a> Noise<'a> {
         }
     }
 
+    /// The inputs of another plan, drawn from where this generator stands (a loop switched
+    /// during a run, [`super::run_switched`]).
+    pub(super) fn continued<'b>(&self, plan: &'b SimulationPlan) -> Noise<'b> {
+        let n_in = plan.stepper.noise_rank();
+        Noise {
+            plan,
+            rng: self.rng.clone(),
+            stationary: self.stationary,
+            n_in,
+            r: n_in - plan.signals.len(),
+        }
+    }
+
     /// The normals of the stationary start (none without one).
-    fn start(&mut self) -> Vec<f64> {
+    pub(super) fn start(&mut self) -> Vec<f64> {
         let r0 = if self.stationary {
             self.plan.p_noise_factor_b.ncols()
         } else {
@@ -269,7 +282,7 @@ impl<'a> Noise<'a> {
     }
 
     /// The inputs of samples `k0..k0 + b`, sample by sample.
-    fn block(&mut self, k0: u64, b: usize, eta: &mut [f64]) {
+    pub(super) fn block(&mut self, k0: u64, b: usize, eta: &mut [f64]) {
         let (n_in, r) = (self.n_in, self.r);
         if self.plan.signals.is_empty() {
             for e in eta[..r * b].iter_mut() {
@@ -291,7 +304,7 @@ impl<'a> Noise<'a> {
 
 /// Set the stepper's initial state: a draw from the noise covariance plus the periodic steady
 /// state of the test signals (the unbalance is superposed analytically), or zero.
-fn start_state(
+pub(super) fn start_state(
     plan: &SimulationPlan,
     options: RunOptions,
     stepper: &mut super::stepper::BlockStepper,
@@ -310,7 +323,7 @@ fn start_state(
 
 /// Work space of the outputs: the stepper's channels plus the unbalance response and the test
 /// signals' direct parts.
-struct Outputs {
+pub(super) struct Outputs {
     y: Vec<f64>,
     cos: Vec<f64>,
     sin: Vec<f64>,
@@ -319,7 +332,7 @@ struct Outputs {
 }
 
 impl Outputs {
-    fn new(plan: &SimulationPlan) -> Self {
+    pub(super) fn new(plan: &SimulationPlan) -> Self {
         Outputs {
             y: vec![0.0; plan.channels.len() * BLOCK],
             cos: vec![0.0; BLOCK],
@@ -330,7 +343,7 @@ impl Outputs {
     }
 
     /// Step samples `k0..k0 + b` (`step` writes the stepper's outputs) and feed them to the sink.
-    fn block(
+    pub(super) fn block(
         &mut self,
         plan: &SimulationPlan,
         k0: u64,

@@ -89,6 +89,21 @@ impl BlockStepper {
         }
     }
 
+    /// The balanced physical state of the modal state: `x_b = sum_i weight_i Re(v_i z_i)`.
+    pub fn state(&self, basis: &ModalBasis) -> Vec<f64> {
+        let n = basis.v.nrows();
+        (0..n)
+            .map(|r| {
+                (0..self.k)
+                    .map(|i| {
+                        let v = basis.v[(r, i)];
+                        basis.weight[i] * (v.re * self.z_re[i] - v.im * self.z_im[i])
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
     /// Step `b <= BLOCK` samples. `eta` holds the normals column by column (r per sample, in
     /// sample order); `y` receives the outputs channel-major (`y[ch * b + s]`) of the states
     /// *before* each step, i.e. of samples 0..b of the block.

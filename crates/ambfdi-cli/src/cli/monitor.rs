@@ -1,0 +1,160 @@
+//! `monitor`: a stream in (standard input or a growing file), one line per window, alarms and
+//! clears; JSON lines with `--json`.
+
+use std::io::{BufRead, BufReader, Write};
+use std::time::{Duration, Instant};
+
+use ambfdi::diagnosis::EvidenceSettings;
+use ambfdi::monitor::{
+    BaselineSettings, CsvStream, Monitor, MonitorEvent, MonitorSettings, healthy_baseline,
+};
+use ambfdi::simulation::{Derivation, DerivingSink, SampleSink, View};
+use anyhow::{Context, Result, bail};
+
+use super::args::MonitorArgs;
+use super::detector::load_detector;
+use super::options::{view_option, window_option};
+
+pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
+    if a.map.is_some() {
+        bail!(
+            "--map: `monitor` does not take channel maps yet; stream the native layout (`t`, then the detector's channels, as `simulate` writes them)"
+        );
+    }
+    if !(a.false_alarm_hours.is_finite() && a.false_alarm_hours > 0.0) {
+        bail!(
+            "--false-alarm-hours {}: expected a positive number of hours",
+            a.false_alarm_hours
+        );
+    }
+    let detector = load_detector(&a.detector)?;
+    let view = view_option(&a.view)?.unwrap_or(View::True);
+    let window_s = window_option(a.window)?.unwrap_or(detector.calibration.window_s);
+    let name = a.data.display().to_string();
+    let follow = a.follow.then_some(Duration::from_millis(100));
+    let reader: Box<dyn BufRead> = if a.data.as_os_str() == "-" {
+        Box::new(BufReader::new(std::io::stdin()))
+    } else {
+        let f = std::fs::File::open(&a.data)
+            .with_context(|| format!("cannot read {}", a.data.display()))?;
+        Box::new(BufReader::new(f))
+    };
+    let started = Instant::now();
+    let baseline = healthy_baseline(
+        &detector,
+        view,
+        window_s,
+        &BaselineSettings::for_detector(&detector),
+    )
+    .context("the healthy baseline of the detector")?;
+    eprintln!(
+        "healthy baseline: {} windows of {window_s} s simulated at {} noise levels and {} random unbalances in {:.1} s; {} charts, false alarms every {} h at most",
+        baseline.windows.len(),
+        baseline.settings.noise_percent.len(),
+        baseline.settings.random_unbalance,
+        started.elapsed().as_secs_f64(),
+        baseline.residuals.len(),
+        a.false_alarm_hours
+    );
+    let mut stream = CsvStream::new(&name, reader, follow)?;
+    let (t0, rate) = stream.start()?;
+    let inputs = stream.channels();
+    let cl = detector.rig.closed_loop()?;
+    let available: Vec<String> = detector
+        .record_channels()
+        .into_iter()
+        .filter(|c| Derivation::can_derive(&cl, &inputs, c, rate).is_ok())
+        .collect();
+    let settings = MonitorSettings {
+        false_alarm_hours: a.false_alarm_hours,
+        ..MonitorSettings::default()
+    };
+    let evidence = EvidenceSettings {
+        view,
+        window_s,
+        rate_hz: rate,
+        speed_rpm: None,
+    };
+    let json = a.json;
+    let out = std::io::stdout();
+    let emit = Box::new(move |e: MonitorEvent| -> Result<(), String> {
+        let mut o = out.lock();
+        let line = if json {
+            serde_json::to_string(&e).map_err(|x| x.to_string())?
+        } else {
+            text(&e)
+        };
+        writeln!(o, "{line}")
+            .and_then(|_| o.flush())
+            .map_err(|x| x.to_string())
+    });
+    let mut monitor = Monitor::new(
+        &detector, &baseline, &available, evidence, settings, t0, emit,
+    )
+    .with_context(|| format!("{name}: the stream does not fit the detector"))?;
+    let labels = monitor.labels().to_vec();
+    let plan = Derivation::plan(&cl, &inputs, &labels, rate)
+        .with_context(|| format!("{name}: the stream cannot give the detector's channels"))?;
+    let result = if plan.is_identity() {
+        let select: Vec<usize> = labels
+            .iter()
+            .map(|l| inputs.iter().position(|x| x == l).unwrap_or(0))
+            .collect();
+        stream.feed(rate, &select, &mut monitor as &mut dyn SampleSink)
+    } else {
+        let all: Vec<usize> = (0..inputs.len()).collect();
+        let mut deriving = DerivingSink::new(plan, &mut monitor);
+        stream.feed(rate, &all, &mut deriving)
+    };
+    if let Some(e) = monitor.take_error() {
+        return Err(e.into());
+    }
+    let samples = result?;
+    eprintln!(
+        "{name}: {samples} samples at {rate} Hz ({:.1} s of stream) in {:.1} s",
+        samples as f64 / rate,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// A line for a terminal.
+fn text(e: &MonitorEvent) -> String {
+    let faults = |f: &[ambfdi::diagnosis::DiagnosedFault]| {
+        if f.is_empty() {
+            String::new()
+        } else {
+            let v: Vec<String> = f.iter().map(|x| x.to_string()).collect();
+            format!("  {}", v.join("; "))
+        }
+    };
+    match e {
+        MonitorEvent::Window(w) => {
+            let msd: Vec<String> = w.msd.iter().map(|(n, v)| format!("{n} {v:.2}%")).collect();
+            format!(
+                "{:8.1}-{:8.1} s  {:<12} statistic {:6.3}{}  {}{}",
+                w.t_start,
+                w.t_end,
+                w.status.name(),
+                w.statistic,
+                if w.alarm { " ALARM" } else { "" },
+                msd.join(" "),
+                faults(&w.faults)
+            )
+        }
+        MonitorEvent::Alarm(a) => format!(
+            "ALARM at {:.1} s ({} window(s) after the change; {}): {}{}",
+            a.t,
+            a.delay_windows,
+            a.residuals.join(", "),
+            a.status.name(),
+            faults(&a.faults)
+        ),
+        MonitorEvent::Clear(c) => format!(
+            "cleared at {:.1} s after {} window(s){}",
+            c.t,
+            c.windows,
+            faults(&c.faults)
+        ),
+    }
+}

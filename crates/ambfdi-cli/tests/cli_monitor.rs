@@ -1,0 +1,180 @@
+//! Online monitoring through the binary: `simulate --fault-at T --out -` piped into
+//! `monitor --data - --json`; no alarm before the fault, an alarm naming it soon after; and a
+//! long healthy stream without alarms.
+
+mod common;
+use common::*;
+
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+/// `simulate ARGS --out -` piped into `monitor --detector DET --data - --json`: the JSON lines.
+fn monitor_stream(det: &str, simulate: &[&str]) -> Vec<Value> {
+    let bin = env!("CARGO_BIN_EXE_ambfdi");
+    let mut sim = Command::new(bin)
+        .arg("simulate")
+        .args(simulate)
+        .args(["--out", "-"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("simulate runs");
+    let out = Command::new(bin)
+        .args(["monitor", "--detector", det, "--data", "-", "--json"])
+        .stdin(sim.stdout.take().unwrap())
+        .output()
+        .expect("monitor runs");
+    assert!(sim.wait().unwrap().success());
+    assert!(out.status.success(), "{}", stderr(&out));
+    stdout(&out)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+fn windows(lines: &[Value]) -> Vec<&Value> {
+    lines
+        .iter()
+        .filter(|v| v.get("t_start").is_some())
+        .collect()
+}
+
+fn alarms(lines: &[Value]) -> Vec<&Value> {
+    lines
+        .iter()
+        .filter(|v| v.get("alarm") == Some(&Value::Bool(true)) && v.get("t_start").is_none())
+        .collect()
+}
+
+fn train(dir: &std::path::Path, name: &str, extra: &[&str]) -> String {
+    let det = dir.join(name).to_string_lossy().into_owned();
+    let mut args = vec!["train", "--out", det.as_str()];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    det
+}
+
+/// The fault starts at 30 s: no window that ends by 30 s alarms, and an alarm naming `kind` at
+/// `axis` comes within 3 windows (of 4 s) after 30 s.
+fn check_onset(lines: &[Value], kind: &str, axis: &str) -> f64 {
+    let w = windows(lines);
+    assert_eq!(w.len(), 15, "60 s in windows of 4 s");
+    for x in &w {
+        if x["t_end"].as_f64().unwrap() <= 30.0 + 1e-9 {
+            assert_eq!(
+                x["alarm"],
+                Value::Bool(false),
+                "alarm before the fault: {x}"
+            );
+        }
+    }
+    let a = alarms(lines);
+    assert_eq!(a.len(), 1, "one alarm for one fault: {a:?}");
+    let t = a[0]["t"].as_f64().unwrap();
+    assert!(t > 30.0 && t <= 30.0 + 3.0 * 4.0 + 1e-9, "alarm at {t} s");
+    let f = &a[0]["faults"];
+    assert!(
+        f.as_array()
+            .unwrap()
+            .iter()
+            .any(|x| x["kind"] == kind && x["axis"] == axis),
+        "the alarm names {kind} at {axis}: {f}"
+    );
+    for key in ["estimate", "interval", "unit"] {
+        assert!(f[0].get(key).is_some(), "{key} in {f}");
+    }
+    assert!(a[0]["delay_windows"].as_u64().unwrap() >= 1);
+    // The windows after the change carry the fault's estimate.
+    let last = w.last().unwrap();
+    assert_eq!(last["status"], "fault", "{last}");
+    last["faults"][0]["estimate"].as_f64().unwrap()
+}
+
+#[test]
+fn a_sensor_fault_that_starts_at_30_s_alarms_within_three_windows() {
+    let dir = scratch("monitor-sensor");
+    let det = train(&dir, "d.json", &[]);
+    let lines = monitor_stream(
+        &det,
+        &[
+            "--duration",
+            "60",
+            "--noise",
+            "30",
+            "--seed",
+            "11",
+            "--fault",
+            "sensor-gain:z4=16000",
+            "--fault-at",
+            "30",
+        ],
+    );
+    let ks = check_onset(&lines, "sensor-gain", "z4");
+    assert!((ks - 16000.0).abs() < 100.0, "ks estimated as {ks}");
+}
+
+#[test]
+fn a_bias_current_fault_seen_by_test_signals_alarms_within_three_windows() {
+    let dir = scratch("monitor-bias");
+    let det = train(&dir, "da.json", &["--inject", "z1,z4"]);
+    let lines = monitor_stream(
+        &det,
+        &[
+            "--duration",
+            "60",
+            "--noise",
+            "30",
+            "--seed",
+            "12",
+            "--inject",
+            "z1,z4",
+            "--fault",
+            "bias-current:z1=0.250",
+            "--fault-at",
+            "30",
+        ],
+    );
+    let ib = check_onset(&lines, "bias-current", "z1");
+    assert!((ib - 0.250).abs() < 0.005, "ib estimated as {ib}");
+}
+
+#[test]
+fn ten_minutes_of_a_healthy_machine_at_30_percent_noise_raise_no_alarm() {
+    let dir = scratch("monitor-healthy");
+    let det = train(&dir, "d.json", &[]);
+    let lines = monitor_stream(
+        &det,
+        &["--duration", "600", "--noise", "30", "--seed", "13"],
+    );
+    let w = windows(&lines);
+    assert_eq!(w.len(), 150);
+    assert!(alarms(&lines).is_empty(), "{:?}", alarms(&lines));
+    for x in &w {
+        assert_eq!(x["status"], "healthy", "{x}");
+        assert_eq!(x["alarm"], Value::Bool(false));
+        assert!(x["statistic"].as_f64().unwrap() < 1.0);
+    }
+}
+
+#[test]
+fn bad_streams_are_errors_naming_the_line() {
+    let dir = scratch("monitor-bad");
+    let det = train(&dir, "d.json", &[]);
+    let bad = write(&dir, "bad.csv", "t,z1\n0,1\n0.0001,x\n");
+    let o = run(&["monitor", "--detector", &det, "--data", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("line 3"), "{}", stderr(&o));
+    let o = run(&[
+        "monitor",
+        "--detector",
+        &det,
+        "--data",
+        &bad,
+        "--false-alarm-hours",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--false-alarm-hours"), "{}", stderr(&o));
+}

@@ -1,0 +1,255 @@
+//! A CSV stream read as it arrives (a pipe, standard input, a file that grows): a header of
+//! column names, then rows of numbers; one pass, never rewound, so the rate comes from the
+//! first interval of the time column and a longer interval is a break.
+
+use std::io::BufRead;
+use std::time::Duration;
+
+use super::MonitorError;
+use crate::record::{JITTER_TOLERANCE, round_rate};
+use crate::simulation::{BLOCK, SampleSink};
+
+/// One row of a stream: its time and values (the columns after the time column).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamRow {
+    /// Time (s).
+    pub t: f64,
+    /// Values, in the order of [`CsvStream::columns`] without the time column.
+    pub values: Vec<f64>,
+}
+
+/// A CSV stream: `t` first, then the channels.
+pub struct CsvStream<R: BufRead> {
+    name: String,
+    reader: R,
+    columns: Vec<String>,
+    line: u64,
+    follow: Option<Duration>,
+    buf: String,
+    pending: Vec<StreamRow>,
+}
+
+impl<R: BufRead> CsvStream<R> {
+    /// Read the header of a stream. With `follow`, the end of the input is waited at (polling
+    /// every `follow`) rather than taken as the end of the stream.
+    ///
+    /// # Errors
+    /// [`MonitorError::Stream`] for an empty stream or a header that does not start with `t`
+    /// or names a column twice.
+    pub fn new(name: &str, reader: R, follow: Option<Duration>) -> Result<Self, MonitorError> {
+        let mut s = CsvStream {
+            name: name.to_string(),
+            reader,
+            columns: Vec::new(),
+            line: 0,
+            follow,
+            buf: String::new(),
+            pending: Vec::new(),
+        };
+        let Some(header) = s.next_line()? else {
+            return Err(s.bad(
+                1,
+                "the stream is empty (expected a header `t,<channels>`)".into(),
+            ));
+        };
+        let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        if columns.first().map(String::as_str) != Some("t") {
+            return Err(s.bad(
+                1,
+                format!(
+                    "the first column is `{}`; a stream starts with the time column `t`",
+                    columns.first().cloned().unwrap_or_default()
+                ),
+            ));
+        }
+        for (i, c) in columns.iter().enumerate() {
+            if c.is_empty() || columns[..i].contains(c) {
+                return Err(s.bad(1, format!("column {} `{c}` is empty or repeated", i + 1)));
+            }
+        }
+        s.columns = columns;
+        Ok(s)
+    }
+
+    /// Column names, `t` first.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The channels (the columns after `t`).
+    pub fn channels(&self) -> Vec<String> {
+        self.columns[1..].to_vec()
+    }
+
+    fn bad(&self, line: u64, message: String) -> MonitorError {
+        MonitorError::Stream {
+            name: self.name.clone(),
+            line,
+            message,
+        }
+    }
+
+    /// The next whole line (without its end), waiting for it with `follow`; `None` at the end.
+    fn next_line(&mut self) -> Result<Option<String>, MonitorError> {
+        loop {
+            let n = self
+                .reader
+                .read_line(&mut self.buf)
+                .map_err(|e| MonitorError::Io {
+                    name: self.name.clone(),
+                    message: e.to_string(),
+                })?;
+            if self.buf.ends_with('\n') {
+                self.line += 1;
+                let l = self.buf.trim_end().to_string();
+                self.buf.clear();
+                if l.is_empty() {
+                    continue;
+                }
+                return Ok(Some(l));
+            }
+            if n == 0 {
+                match self.follow {
+                    Some(d) => std::thread::sleep(d),
+                    None if self.buf.trim().is_empty() => return Ok(None),
+                    None => {
+                        self.line += 1;
+                        let l = self.buf.trim_end().to_string();
+                        self.buf.clear();
+                        return Ok(Some(l));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The next row; `None` at the end of the stream.
+    ///
+    /// # Errors
+    /// [`MonitorError::Stream`] naming the line: a field that is not a finite number, or a row
+    /// of another length than the header.
+    pub fn next_row(&mut self) -> Result<Option<StreamRow>, MonitorError> {
+        let Some(l) = self.next_line()? else {
+            return Ok(None);
+        };
+        let mut values = Vec::with_capacity(self.columns.len());
+        for (i, f) in l.split(',').enumerate() {
+            let v: f64 = f.trim().parse().map_err(|_| {
+                self.bad(
+                    self.line,
+                    format!("field {} `{}` is not a number", i + 1, f.trim()),
+                )
+            })?;
+            if !v.is_finite() {
+                let col = self.columns.get(i).cloned().unwrap_or_default();
+                return Err(self.bad(self.line, format!("`{col}` = {v} is not finite")));
+            }
+            values.push(v);
+        }
+        if values.len() != self.columns.len() {
+            return Err(self.bad(
+                self.line,
+                format!(
+                    "{} fields, the header has {}",
+                    values.len(),
+                    self.columns.len()
+                ),
+            ));
+        }
+        let t = values.remove(0);
+        Ok(Some(StreamRow { t, values }))
+    }
+
+    /// Read the first two rows: the stream's first time (s) and its rate (Hz), from the first
+    /// interval (rounded as a record's rate is).
+    ///
+    /// # Errors
+    /// A malformed row, fewer than two rows, or a time that does not increase.
+    pub fn start(&mut self) -> Result<(f64, f64), MonitorError> {
+        let (Some(a), Some(b)) = (self.next_row()?, self.next_row()?) else {
+            return Err(self.bad(
+                self.line,
+                "fewer than two samples: the rate is not known".into(),
+            ));
+        };
+        let dt = b.t - a.t;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(self.bad(
+                self.line,
+                format!("time {} s does not increase from {} s", b.t, a.t),
+            ));
+        }
+        let (t0, rate) = (a.t, round_rate(1.0 / dt));
+        self.pending = vec![b, a];
+        Ok((t0, rate))
+    }
+
+    /// Feed the stream (after [`CsvStream::start`]) into `sink`: the channels `select`
+    /// (indices into [`CsvStream::channels`]) in blocks of at most [`BLOCK`] samples at the rate
+    /// of the first interval; an interval longer than the nominal one by more than
+    /// [`JITTER_TOLERANCE`] is a break ([`SampleSink::discontinuity`]). Returns the samples fed.
+    ///
+    /// # Errors
+    /// A malformed row, a time that falls short of the sample interval, or a sink error.
+    pub fn feed(
+        &mut self,
+        rate: f64,
+        select: &[usize],
+        sink: &mut dyn SampleSink,
+    ) -> Result<u64, MonitorError> {
+        let h = 1.0 / rate;
+        let n = select.len();
+        let mut y: Vec<f64> = vec![0.0; n * BLOCK];
+        let (mut b, mut k, mut k0) = (0usize, 0u64, 0u64);
+        let mut t_prev = f64::NAN;
+        let sink_err = |e: crate::simulation::SimulationError| MonitorError::Output(e.to_string());
+        loop {
+            let row = match self.pending.pop() {
+                Some(r) => Some(r),
+                None => self.next_row()?,
+            };
+            let Some(r) = row else { break };
+            if k > 0 {
+                let dev = (r.t - t_prev - h) / h;
+                if dev > JITTER_TOLERANCE {
+                    if b > 0 {
+                        sink.accept_block(k0, rate, b, &compact(&y, b, n))
+                            .map_err(sink_err)?;
+                        (k0, b) = (k0 + b as u64, 0);
+                    }
+                    sink.discontinuity().map_err(sink_err)?;
+                } else if dev < -JITTER_TOLERANCE {
+                    return Err(self.bad(
+                        self.line,
+                        format!(
+                            "time {} s follows {t_prev} s by less than the sample interval {h:e} s allows",
+                            r.t
+                        ),
+                    ));
+                }
+            }
+            t_prev = r.t;
+            for (c, &i) in select.iter().enumerate() {
+                y[c * BLOCK + b] = r.values[i];
+            }
+            b += 1;
+            k += 1;
+            if b == BLOCK {
+                sink.accept_block(k0, rate, b, &y).map_err(sink_err)?;
+                (k0, b) = (k0 + b as u64, 0);
+            }
+        }
+        if b > 0 {
+            sink.accept_block(k0, rate, b, &compact(&y, b, n))
+                .map_err(sink_err)?;
+        }
+        Ok(k)
+    }
+}
+
+/// The first `b` samples of each of `n` channels of a block laid out `BLOCK` apart.
+fn compact(y: &[f64], b: usize, n: usize) -> Vec<f64> {
+    (0..n)
+        .flat_map(|c| y[c * BLOCK..c * BLOCK + b].iter().copied())
+        .collect()
+}

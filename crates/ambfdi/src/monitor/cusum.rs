@@ -1,0 +1,151 @@
+//! Page's cumulative sum (Page 1954) over standardized per-window residuals, two-sided, with its
+//! threshold from Siegmund's approximation of the mean run length to a false alarm (Basseville &
+//! Nikiforov 1993, section 5.2.2).
+
+use serde::{Deserialize, Serialize};
+
+/// Siegmund's approximation of the average run length of the one-sided CUSUM
+/// `g_w = max(0, g_{w-1} + u_w - k)`, alarm at `g_w > h`, when the increments `u_w` are
+/// independent standard normals: `ARL0 = (exp(2 k b) - 2 k b - 1) / (2 k^2)` with
+/// `b = h + 1.166` (Basseville & Nikiforov 1993, eq. 5.2.44, drift `-k`, unit variance).
+/// For `k -> 0` the limit `b^2`.
+pub fn siegmund_arl0(k: f64, h: f64) -> f64 {
+    let b = h + 1.166;
+    let x = 2.0 * k * b;
+    if x.abs() < 1e-6 {
+        return b * b;
+    }
+    (x.exp() - x - 1.0) / (2.0 * k * k)
+}
+
+/// The threshold `h >= 0` whose Siegmund ARL0 is `arl0` windows for reference `k` (bisection;
+/// the ARL grows with `h`). An `arl0` the CUSUM reaches at `h = 0` gives 0.
+pub fn siegmund_threshold(k: f64, arl0: f64) -> f64 {
+    if siegmund_arl0(k, 0.0) >= arl0 {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while siegmund_arl0(k, hi) < arl0 {
+        hi *= 2.0;
+        if hi > 1e9 {
+            return hi;
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if siegmund_arl0(k, mid) < arl0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+/// One residual's two-sided CUSUM: `g+ = max(0, g+ + u - k)` and `g- = max(0, g- - u - k)`
+/// on the standardized residual `u = (x - mean) / sd`, tuned to a shift of `2 k` standard
+/// deviations, alarm when either exceeds `h`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cusum {
+    /// Reference value (standard deviations): half the shift the chart is tuned to.
+    pub k: f64,
+    /// Threshold (standard deviations).
+    pub h: f64,
+    /// The upward sum.
+    pub up: f64,
+    /// The downward sum.
+    pub down: f64,
+    /// Windows since the sum that is the larger last left zero (the change-time estimate).
+    pub run: u64,
+}
+
+impl Cusum {
+    /// A chart at rest.
+    pub fn new(k: f64, h: f64) -> Self {
+        Cusum {
+            k,
+            h,
+            up: 0.0,
+            down: 0.0,
+            run: 0,
+        }
+    }
+
+    /// Take one standardized residual; true when the chart is over its threshold.
+    pub fn update(&mut self, u: f64) -> bool {
+        self.up = (self.up + u - self.k).max(0.0);
+        self.down = (self.down - u - self.k).max(0.0);
+        if self.up > 0.0 || self.down > 0.0 {
+            self.run += 1;
+        } else {
+            self.run = 0;
+        }
+        self.over()
+    }
+
+    /// Either sum over the threshold.
+    pub fn over(&self) -> bool {
+        self.up > self.h || self.down > self.h
+    }
+
+    /// The larger sum relative to the threshold (1 at the threshold).
+    pub fn level(&self) -> f64 {
+        let g = self.up.max(self.down);
+        if self.h > 0.0 { g / self.h } else { g }
+    }
+
+    /// Cap both sums at the threshold (while an alarm stands, so that the chart comes back to
+    /// zero within about `h / k` windows once the residual is healthy again).
+    pub fn cap(&mut self) {
+        self.up = self.up.min(self.h);
+        self.down = self.down.min(self.h);
+    }
+
+    /// Both sums at zero.
+    pub fn at_rest(&self) -> bool {
+        self.up == 0.0 && self.down == 0.0
+    }
+
+    /// Back to rest.
+    pub fn reset(&mut self) {
+        self.up = 0.0;
+        self.down = 0.0;
+        self.run = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn siegmund_threshold_inverts_the_arl() {
+        for k in [0.25, 0.5, 1.0, 2.5] {
+            for arl in [100.0, 1e4, 1e7] {
+                let h = siegmund_threshold(k, arl);
+                let back = siegmund_arl0(k, h);
+                assert!((back / arl - 1.0).abs() < 1e-9, "k {k}, arl {arl}: {back}");
+            }
+        }
+        // Basseville & Nikiforov's classic case: k = 0.5, h = 5 gives an ARL0 near 930.
+        let a = siegmund_arl0(0.5, 5.0);
+        assert!((a - 930.0).abs() < 15.0, "{a}");
+    }
+
+    #[test]
+    fn a_shift_crosses_and_the_chart_returns_to_rest() {
+        let mut c = Cusum::new(1.0, 4.0);
+        assert!(!c.update(0.5));
+        assert!(c.at_rest());
+        assert!(!c.update(3.0));
+        assert!(c.update(3.5));
+        assert_eq!(c.run, 2);
+        c.cap();
+        for _ in 0..4 {
+            c.update(0.0);
+        }
+        assert!(c.at_rest());
+        let mut d = Cusum::new(1.0, 4.0);
+        assert!(d.update(-6.0), "a downward shift alarms too");
+    }
+}
