@@ -146,7 +146,15 @@ fn ten_minutes_of_a_healthy_machine_at_30_percent_noise_raise_no_alarm() {
     let det = train(&dir, "d.json", &[]);
     let lines = monitor_stream(
         &det,
-        &["--duration", "600", "--noise", "30", "--seed", "13"],
+        &[
+            "--duration",
+            "600",
+            "--noise",
+            "30",
+            "--seed",
+            "13",
+            "--force",
+        ],
     );
     let w = windows(&lines);
     assert_eq!(w.len(), 150);

@@ -57,6 +57,9 @@ pub struct BenchArgs {
     /// Print every figure with its aim, the thread count and the load as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Only the online-monitoring figures (throughput, false alarms, detection delays).
+    #[arg(long)]
+    pub monitor: bool,
 }
 
 /// `ambfdi report`.

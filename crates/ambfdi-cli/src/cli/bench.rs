@@ -5,6 +5,9 @@ use std::time::Instant;
 use anyhow::Result;
 
 use super::args::BenchArgs;
+
+#[path = "bench_monitor.rs"]
+mod monitor_bench;
 use ambfdi::analysis::{
     LowestModesSettings, ModalSettings, lowest_modes, lyapunov_solver, modal_analysis, noise_input,
 };
@@ -192,12 +195,19 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     };
     let reference = config::parse(DEFAULT_RIG, "reference")?;
     let rig = reference.rig.clone();
-    bench_modes(&mut b, &rig)?;
-    bench_lyapunov(&mut b)?;
-    bench_simulation(&mut b, &rig)?;
-    let detector = bench_detector(&mut b, &rig)?;
-    bench_records(&mut b, &rig, &detector)?;
-    bench_active(&mut b, &rig)?;
+    if a.monitor {
+        let ds = config::detector_settings(&reference)?;
+        let detector = train_detector(&rig, &ds, &|_| {})?;
+        monitor_bench::bench_monitor(&mut b, &rig, &detector)?;
+    } else {
+        bench_modes(&mut b, &rig)?;
+        bench_lyapunov(&mut b)?;
+        bench_simulation(&mut b, &rig)?;
+        let detector = bench_detector(&mut b, &rig)?;
+        bench_records(&mut b, &rig, &detector)?;
+        bench_active(&mut b, &rig)?;
+        monitor_bench::bench_monitor(&mut b, &rig, &detector)?;
+    }
     let load_after = load_average();
     let (wall, cpu) = (secs(wall0), cpu_seconds() - cpu0);
     if a.json {

@@ -67,7 +67,9 @@ pub struct ResidualBaseline {
     pub name: String,
     /// Healthy mean.
     pub mean: f64,
-    /// Healthy standard deviation (over every window of every record).
+    /// Healthy standard deviation: the largest over the records of each record's RMS
+    /// deviation from the common mean (`n - 1` weights), so that the charts hold at the
+    /// noisiest calibrated condition.
     pub sd: f64,
     /// The shift the chart is tuned to (relative; the network's threshold or the fit's tolerance).
     pub shift: f64,
@@ -171,24 +173,28 @@ pub fn healthy_baseline(
                 .collect())
         })
         .collect();
-    let mut rows: Vec<Vec<(String, f64)>> = Vec::new();
-    for r in per {
-        rows.extend(r?);
+    let mut rows: Vec<(usize, Residuals)> = Vec::new();
+    for (i, r) in per.into_iter().enumerate() {
+        rows.extend(r?.into_iter().map(|w| (i, w)));
     }
-    let Some(first) = rows.first() else {
+    let Some((_, first)) = rows.first() else {
         return Err(MonitorError::Baseline(
             "no usable healthy window was simulated".into(),
         ));
     };
     let names: Vec<String> = first.iter().map(|(n, _)| n.clone()).collect();
     let mut windows = Vec::new();
-    for r in &rows {
+    let mut record = Vec::new();
+    for (i, r) in &rows {
         let v: Option<Vec<f64>> = names
             .iter()
             .map(|n| r.iter().find(|(m, _)| m == n).map(|x| x.1))
             .collect();
         match v {
-            Some(v) if v.iter().all(|x| x.is_finite()) => windows.push(v),
+            Some(v) if v.iter().all(|x| x.is_finite()) => {
+                windows.push(v);
+                record.push(*i);
+            }
             _ => {
                 return Err(MonitorError::Baseline(
                     "a healthy window lacks a residual or has a non-finite one".into(),
@@ -200,11 +206,24 @@ pub fn healthy_baseline(
     let mut residuals = Vec::new();
     for (j, name) in names.iter().enumerate() {
         let mean = windows.iter().map(|w| w[j]).sum::<f64>() / n;
-        let var = windows.iter().map(|w| (w[j] - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        // The spread of the worst record: each record's RMS about the common mean (its bias
+        // included), the largest over the records (the highest noise level, as a rule).
+        let sd = (0..jobs.len())
+            .filter_map(|i| {
+                let v: Vec<f64> = windows
+                    .iter()
+                    .zip(record.iter())
+                    .filter(|(_, r)| **r == i)
+                    .map(|(w, _)| w[j] - mean)
+                    .collect();
+                (v.len() >= 2)
+                    .then(|| (v.iter().map(|d| d * d).sum::<f64>() / (v.len() - 1) as f64).sqrt())
+            })
+            .fold(0.0, f64::max);
         residuals.push(ResidualBaseline {
             name: name.clone(),
             mean,
-            sd: var.sqrt(),
+            sd,
             shift: residual_shift(detector, name, window_s).unwrap_or(f64::NAN),
         });
     }

@@ -133,6 +133,39 @@ mod tests {
     }
 
     #[test]
+    fn the_threshold_gives_the_run_length_it_promises_on_normal_noise() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        // Monte Carlo of the one-sided chart: the mean run length to a false alarm against
+        // Siegmund's approximation (which is good to a few per cent for these k).
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(5);
+        for (k, arl) in [(0.5, 500.0), (1.5, 2000.0)] {
+            let h = siegmund_threshold(k, arl);
+            let runs = 400;
+            let mut total = 0u64;
+            for _ in 0..runs {
+                let mut c = Cusum::new(k, h);
+                let mut n = 0u64;
+                loop {
+                    n += 1;
+                    let u: f64 = StandardNormal.sample(&mut rng);
+                    c.update(u);
+                    if c.up > c.h {
+                        break;
+                    }
+                }
+                total += n;
+            }
+            let mean = total as f64 / runs as f64;
+            // 400 runs of a roughly exponential length: a standard error of 5 %.
+            assert!(
+                (mean / arl - 1.0).abs() < 0.2,
+                "k {k}: mean run length {mean} for an ARL0 of {arl}"
+            );
+        }
+    }
+
+    #[test]
     fn a_shift_crosses_and_the_chart_returns_to_rest() {
         let mut c = Cusum::new(1.0, 4.0);
         assert!(!c.update(0.5));

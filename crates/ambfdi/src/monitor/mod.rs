@@ -9,12 +9,14 @@
 mod baseline;
 mod csv_stream;
 mod cusum;
+mod false_alarm;
 mod stream;
 mod window;
 
 pub use baseline::{Baseline, BaselineSettings, ResidualBaseline, healthy_baseline};
 pub use csv_stream::{CsvStream, StreamRow};
 pub use cusum::{Cusum, siegmund_arl0, siegmund_threshold};
+pub use false_alarm::{FalseAlarms, HealthyDraw, false_alarms};
 pub use stream::{
     AlarmReport, Chart, ClearReport, Monitor, MonitorEvent, MonitorSettings, WindowReport, charts,
 };
