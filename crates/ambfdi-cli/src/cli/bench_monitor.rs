@@ -99,31 +99,45 @@ pub(super) fn bench_monitor(b: &mut Bench, rig: &Rig, detector: &Detector) -> Re
         "",
     );
     // Throughput: the monitor alone (samples in memory), CPU time per second of stream.
-    let seconds = if b.quick { 8.0 } else { 40.0 };
+    let seconds = if b.quick { 8.0 } else { 20.0 };
     let n = (seconds * 1e4) as u64;
-    let c1 = cpu_seconds();
-    monitor_run(detector, &baseline, &rig30, None, n, 3)?;
-    let with_sim = cpu_seconds() - c1;
-    // The simulation's own share, measured alone.
-    let c2 = cpu_seconds();
-    {
-        let plan = SimulationPlan::new(
-            &rig30.closed_loop()?,
-            &rig30.excitation,
-            &detector.record_channels(),
-            View::True,
-            1e4,
-        )?;
-        let mut acc = NullSink;
-        let options = RunOptions {
-            seed: 3,
-            n_samples: n,
-            stationary_start: true,
-        };
-        run(&plan, options, &mut acc, &mut |_| {})?;
+    // The samples simulated first and kept in blocks; then only the monitor is timed (its
+    // set-up, plans and thresholds, before the clock starts).
+    let labels = detector.record_channels();
+    let events = RefCell::new(0usize);
+    let mut m = Monitor::new(
+        detector,
+        &baseline,
+        &labels,
+        EvidenceSettings::for_detector(detector, View::True),
+        MonitorSettings::default(),
+        0.0,
+        Box::new(|_| {
+            *events.borrow_mut() += 1;
+            Ok(())
+        }),
+    )?;
+    let plan = SimulationPlan::new(
+        &rig30.closed_loop()?,
+        &rig30.excitation,
+        m.labels(),
+        View::True,
+        1e4,
+    )?;
+    let mut blocks = Blocks(Vec::new());
+    let options = RunOptions {
+        seed: 3,
+        n_samples: n,
+        stationary_start: true,
+    };
+    run(&plan, options, &mut blocks, &mut |_| {})?;
+    let c = cpu_seconds();
+    for (k0, bl, y) in &blocks.0 {
+        ambfdi::simulation::SampleSink::accept_block(&mut m, *k0, 1e4, *bl, y)?;
     }
-    let sim_only = cpu_seconds() - c2;
-    let per = (with_sim - sim_only).max(1e-9);
+    let per = cpu_seconds() - c;
+    drop(m);
+    let windows_done = events.into_inner();
     let machines = seconds / per;
     b.figure(
         "machines monitored in real time per core at 10 kHz (samples in memory)",
@@ -133,7 +147,7 @@ pub(super) fn bench_monitor(b: &mut Bench, rig: &Rig, detector: &Detector) -> Re
         None,
         Better::Higher,
         &format!(
-            "({:.3} s CPU per {seconds} s of stream, simulation excluded; CSV parsing not included)",
+            "({:.3} s CPU per {seconds} s of stream, {windows_done} windows; simulation and set-up excluded; CSV parsing not included)",
             per
         ),
     );
@@ -266,26 +280,28 @@ fn active_detector(rig: &Rig) -> Result<Detector> {
     Ok(Detector::active_only(rig, ad))
 }
 
-/// Takes samples and does nothing with them.
-struct NullSink;
+/// Keeps the blocks of a simulation: (first sample, samples, channel-major values).
+struct Blocks(Vec<(u64, usize, Vec<f64>)>);
 
-impl ambfdi::simulation::SampleSink for NullSink {
+impl ambfdi::simulation::SampleSink for Blocks {
     fn accept(
         &mut self,
-        _: u64,
+        k: u64,
         _: f64,
-        _: &[f64],
+        y: &[f64],
     ) -> Result<(), ambfdi::simulation::SimulationError> {
+        self.0.push((k, 1, y.to_vec()));
         Ok(())
     }
 
     fn accept_block(
         &mut self,
-        _: u64,
+        k0: u64,
         _: f64,
-        _: usize,
-        _: &[f64],
+        b: usize,
+        y: &[f64],
     ) -> Result<(), ambfdi::simulation::SimulationError> {
+        self.0.push((k0, b, y.to_vec()));
         Ok(())
     }
 }

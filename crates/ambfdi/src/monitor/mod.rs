@@ -2,7 +2,8 @@
 //! windows, each window diagnosed by the one diagnosis path ([`crate::diagnosis::diagnose`]),
 //! and a sequential decision over the windows: Page's two-sided CUSUM (Page 1954) on every
 //! residual, standardized by its healthy distribution, with thresholds from a target mean time
-//! between false alarms by Siegmund's approximation (Basseville & Nikiforov 1993). Alarms name
+//! between false alarms (the run length of normal increments by Brook & Evans' Markov chain;
+//! Basseville & Nikiforov 1993 for the method). Alarms name
 //! the fault from the diagnosis of the windows since the estimated change; an alarm clears when
 //! every chart is back at rest.
 
@@ -15,7 +16,9 @@ mod window;
 
 pub use baseline::{Baseline, BaselineSettings, ResidualBaseline, healthy_baseline};
 pub use csv_stream::{CsvStream, StreamRow};
-pub use cusum::{Cusum, siegmund_arl0, siegmund_threshold};
+pub use cusum::{
+    Cusum, normal_arl0, normal_tail, normal_threshold, siegmund_arl0, siegmund_threshold,
+};
 pub use false_alarm::{FalseAlarms, HealthyDraw, false_alarms};
 pub use stream::{
     AlarmReport, Chart, ClearReport, Monitor, MonitorEvent, MonitorSettings, WindowReport, charts,

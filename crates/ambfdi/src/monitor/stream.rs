@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::MonitorError;
 use super::baseline::Baseline;
-use super::cusum::{Cusum, siegmund_threshold};
+use super::cusum::{Cusum, normal_threshold};
 use super::window::{WindowDone, WindowEvaluator};
 use crate::diagnosis::{
     DiagnosedFault, Diagnosis, Estimate, Evidence, EvidenceSettings, Status, WindowValues, diagnose,
@@ -124,7 +124,8 @@ pub struct Chart {
 /// The charts of a baseline, every threshold from the target false-alarm time: with `m`
 /// two-sided charts over windows of `T` s, each side's ARL0 is `2 m * 3600 H / T` windows so
 /// that the monitor's is at least `H` hours (a union bound; the charts are correlated, which
-/// only lengthens it), and `h` is Siegmund's threshold for it with `k = shift / (2 sd)`.
+/// only lengthens it), and `h` is the threshold of that ARL for normal increments
+/// ([`normal_threshold`], Brook & Evans) with `k = shift / (2 sd)`.
 pub fn charts(baseline: &Baseline, settings: &MonitorSettings) -> Vec<Chart> {
     let m = baseline.residuals.len().max(1) as f64;
     let arl = 2.0 * m * settings.false_alarm_hours * 3600.0 / baseline.window_s;
@@ -139,7 +140,7 @@ pub fn charts(baseline: &Baseline, settings: &MonitorSettings) -> Vec<Chart> {
                 name: r.name.clone(),
                 mean: r.mean,
                 sd,
-                cusum: Cusum::new(k, siegmund_threshold(k, arl)),
+                cusum: Cusum::new(k, normal_threshold(k, arl)),
             }
         })
         .collect()
