@@ -186,3 +186,75 @@ fn bad_streams_are_errors_naming_the_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--false-alarm-hours"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_growing_file_is_followed_and_each_window_reported_when_its_last_sample_arrives() {
+    let dir = scratch("monitor-follow");
+    let det = train(&dir, "d.json", &[]);
+    let full = dir.join("full.csv");
+    let o = run(&[
+        "simulate",
+        "--duration",
+        "8",
+        "--seed",
+        "14",
+        "--out",
+        full.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read(&full).unwrap();
+    // The first 5 s (whole lines), then the rest while the monitor follows.
+    let cut = text
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c == b'\n')
+        .nth(50_000)
+        .map(|(i, _)| i + 1)
+        .unwrap();
+    let grow = dir.join("grow.csv");
+    std::fs::write(&grow, &text[..cut]).unwrap();
+    let out = dir.join("out.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ambfdi"))
+        .args([
+            "monitor",
+            "--detector",
+            &det,
+            "--follow",
+            "--json",
+            "--data",
+        ])
+        .arg(&grow)
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let lines = |n: usize| {
+        // A guard against a hang, not a speed figure: up to 2 minutes.
+        for _ in 0..1200 {
+            let t = std::fs::read_to_string(&out).unwrap_or_default();
+            if t.lines().count() >= n {
+                return t;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        std::fs::read_to_string(&out).unwrap_or_default()
+    };
+    let first = lines(1);
+    assert_eq!(first.lines().count(), 1, "{first}");
+    use std::io::Write;
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&grow)
+        .unwrap();
+    f.write_all(&text[cut..]).unwrap();
+    drop(f);
+    let both = lines(2);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let v: Vec<Value> = both
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(v.len(), 2, "{both}");
+    assert_eq!(v[1]["t_end"].as_f64(), Some(8.0));
+}

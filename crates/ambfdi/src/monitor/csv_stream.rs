@@ -92,6 +92,16 @@ impl<R: BufRead> CsvStream<R> {
     /// The next whole line (without its end), waiting for it with `follow`; `None` at the end.
     fn next_line(&mut self) -> Result<Option<String>, MonitorError> {
         loop {
+            if let Some(l) = self.try_line()? {
+                return Ok(l);
+            }
+        }
+    }
+
+    /// The next whole line; `Ok(None)` when following and none has arrived yet (after one
+    /// poll interval), `Ok(Some(None))` at the end.
+    fn try_line(&mut self) -> Result<Option<Option<String>>, MonitorError> {
+        loop {
             let n = self
                 .reader
                 .read_line(&mut self.buf)
@@ -106,17 +116,20 @@ impl<R: BufRead> CsvStream<R> {
                 if l.is_empty() {
                     continue;
                 }
-                return Ok(Some(l));
+                return Ok(Some(Some(l)));
             }
             if n == 0 {
                 match self.follow {
-                    Some(d) => std::thread::sleep(d),
-                    None if self.buf.trim().is_empty() => return Ok(None),
+                    Some(d) => {
+                        std::thread::sleep(d);
+                        return Ok(None);
+                    }
+                    None if self.buf.trim().is_empty() => return Ok(Some(None)),
                     None => {
                         self.line += 1;
                         let l = self.buf.trim_end().to_string();
                         self.buf.clear();
-                        return Ok(Some(l));
+                        return Ok(Some(Some(l)));
                     }
                 }
             }
@@ -132,6 +145,11 @@ impl<R: BufRead> CsvStream<R> {
         let Some(l) = self.next_line()? else {
             return Ok(None);
         };
+        self.parse(l).map(Some)
+    }
+
+    /// A row's fields.
+    fn parse(&mut self, l: String) -> Result<StreamRow, MonitorError> {
         let mut values = Vec::with_capacity(self.columns.len());
         for (i, f) in l.split(',').enumerate() {
             let v: f64 = f.trim().parse().map_err(|_| {
@@ -157,7 +175,7 @@ impl<R: BufRead> CsvStream<R> {
             ));
         }
         let t = values.remove(0);
-        Ok(Some(StreamRow { t, values }))
+        Ok(StreamRow { t, values })
     }
 
     /// Read the first two rows: the stream's first time (s) and its rate (Hz), from the first
@@ -206,7 +224,20 @@ impl<R: BufRead> CsvStream<R> {
         loop {
             let row = match self.pending.pop() {
                 Some(r) => Some(r),
-                None => self.next_row()?,
+                None => match self.try_line()? {
+                    Some(Some(l)) => Some(self.parse(l)?),
+                    Some(None) => None,
+                    None => {
+                        // Nothing new yet: hand on what is there, so a window closes as soon
+                        // as its last sample has arrived.
+                        if b > 0 {
+                            sink.accept_block(k0, rate, b, &compact(&y, b, n))
+                                .map_err(sink_err)?;
+                            (k0, b) = (k0 + b as u64, 0);
+                        }
+                        continue;
+                    }
+                },
             };
             let Some(r) = row else { break };
             if k > 0 {
