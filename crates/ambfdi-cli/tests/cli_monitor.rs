@@ -258,3 +258,51 @@ fn a_growing_file_is_followed_and_each_window_reported_when_its_last_sample_arri
     assert_eq!(v.len(), 2, "{both}");
     assert_eq!(v[1]["t_end"].as_f64(), Some(8.0));
 }
+
+#[test]
+fn a_logger_stream_is_read_through_its_channel_map() {
+    let dir = scratch("monitor-map");
+    let det = train(&dir, "da.json", &["--inject", "z1,z4"]);
+    let rec = dir.join("phys.csv");
+    let o = run(&[
+        "simulate",
+        "--physical",
+        "--duration",
+        "12",
+        "--inject",
+        "z1,z4",
+        "--fault",
+        "bias-current:z1=0.25",
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let map = dir.join("phys.map.toml");
+    let o = run(&[
+        "monitor",
+        "--detector",
+        &det,
+        "--data",
+        rec.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<Value> = stdout(&o)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    // Volts, milliamps and micrometres through the map, the controller replayed: in the sensor
+    // view the test signals see the fault at z1, and cannot tell its kind (method.md section 11).
+    let a = alarms(&lines);
+    assert_eq!(a.len(), 1, "{lines:?}");
+    let res: Vec<&str> = a[0]["residuals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    assert!(res.iter().all(|r| r.starts_with("active:z1:")), "{res:?}");
+    assert!(windows(&lines).iter().all(|w| w["status"] != "healthy"));
+}

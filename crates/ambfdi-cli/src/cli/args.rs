@@ -382,11 +382,13 @@ pub struct MonitorArgs {
     /// The detector file written by `ambfdi train`.
     #[arg(long, value_name = "D.json")]
     pub detector: std::path::PathBuf,
-    /// The stream: a CSV file in the `simulate` format (`t`, then the channels), or `-` for
-    /// standard input; read as the samples arrive.
+    /// The stream: a CSV file (`t`, then the channels, as `simulate` writes them; or any columns
+    /// with --map), or `-` for standard input; read as the samples arrive.
     #[arg(long, value_name = "FILE|-")]
     pub data: std::path::PathBuf,
-    /// A channel map (not yet taken by `monitor`: an error says so).
+    /// A channel map (TOML): which column is which physical signal, in which unit; the stream is
+    /// then in the sensor view and the detector's signals are derived from it (a keyphasor or
+    /// speed column is not read: the map's fixed speed, else the detector rig's).
     #[arg(long, value_name = "M.toml")]
     pub map: Option<std::path::PathBuf>,
     /// Keep reading at the end of the file (a file that grows), polling every 100 ms.

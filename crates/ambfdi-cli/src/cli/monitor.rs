@@ -8,19 +8,15 @@ use ambfdi::diagnosis::EvidenceSettings;
 use ambfdi::monitor::{
     BaselineSettings, CsvStream, Monitor, MonitorEvent, MonitorSettings, healthy_baseline,
 };
+use ambfdi::record::{Layout, SpeedSource, ToSi};
 use ambfdi::simulation::{Derivation, DerivingSink, SampleSink, View};
 use anyhow::{Context, Result, bail};
 
 use super::args::MonitorArgs;
 use super::detector::load_detector;
-use super::options::{view_option, window_option};
+use super::options::{map_option, view_option, window_option};
 
 pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
-    if a.map.is_some() {
-        bail!(
-            "--map: `monitor` does not take channel maps yet; stream the native layout (`t`, then the detector's channels, as `simulate` writes them)"
-        );
-    }
     if !(a.false_alarm_hours.is_finite() && a.false_alarm_hours > 0.0) {
         bail!(
             "--false-alarm-hours {}: expected a positive number of hours",
@@ -28,7 +24,6 @@ pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
         );
     }
     let detector = load_detector(&a.detector)?;
-    let view = view_option(&a.view)?.unwrap_or(View::True);
     let window_s = window_option(a.window)?.unwrap_or(detector.calibration.window_s);
     let name = a.data.display().to_string();
     let follow = a.follow.then_some(Duration::from_millis(100));
@@ -39,6 +34,14 @@ pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
             .with_context(|| format!("cannot read {}", a.data.display()))?;
         Box::new(BufReader::new(f))
     };
+    let mut stream = CsvStream::new(&name, reader, follow)?;
+    let map = map_option(&a.map)?;
+    let layout = match &map {
+        Some(m) => Layout::mapped(m, stream.columns())
+            .with_context(|| format!("{name}: the channel map does not fit the stream"))?,
+        None => Layout::native(stream.columns()).map_err(|m| anyhow::anyhow!("{name}: {m}"))?,
+    };
+    let view = view_option(&a.view)?.or(layout.view).unwrap_or(View::True);
     let started = Instant::now();
     let baseline = healthy_baseline(
         &detector,
@@ -56,9 +59,10 @@ pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
         baseline.residuals.len(),
         a.false_alarm_hours
     );
-    let mut stream = CsvStream::new(&name, reader, follow)?;
-    let (t0, rate) = stream.start()?;
-    let inputs = stream.channels();
+    let (t0, rate) = stream.start(layout.time)?;
+    let inputs = layout.labels();
+    let columns: Vec<usize> = layout.inputs.iter().map(|i| i.column).collect();
+    let to_si: Vec<f64> = layout.inputs.iter().map(|i| i.to_si).collect();
     let cl = detector.rig.closed_loop()?;
     let available: Vec<String> = detector
         .record_channels()
@@ -73,7 +77,10 @@ pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
         view,
         window_s,
         rate_hz: rate,
-        speed_rpm: None,
+        speed_rpm: match layout.speed {
+            Some(SpeedSource::Rpm(r)) => Some(r),
+            _ => None,
+        },
     };
     let json = a.json;
     let out = std::io::stdout();
@@ -95,16 +102,16 @@ pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
     let labels = monitor.labels().to_vec();
     let plan = Derivation::plan(&cl, &inputs, &labels, rate)
         .with_context(|| format!("{name}: the stream cannot give the detector's channels"))?;
-    let result = if plan.is_identity() {
+    let result = if plan.is_identity() && to_si.iter().all(|f| *f == 1.0) {
         let select: Vec<usize> = labels
             .iter()
-            .map(|l| inputs.iter().position(|x| x == l).unwrap_or(0))
+            .map(|l| columns[inputs.iter().position(|x| x == l).unwrap_or(0)])
             .collect();
         stream.feed(rate, &select, &mut monitor as &mut dyn SampleSink)
     } else {
-        let all: Vec<usize> = (0..inputs.len()).collect();
         let mut deriving = DerivingSink::new(plan, &mut monitor);
-        stream.feed(rate, &all, &mut deriving)
+        let mut scaled = ToSi::new(to_si, &mut deriving);
+        stream.feed(rate, &columns, &mut scaled)
     };
     if let Some(e) = monitor.take_error() {
         return Err(e.into());

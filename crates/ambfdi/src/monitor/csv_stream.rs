@@ -12,13 +12,13 @@ use crate::simulation::{BLOCK, SampleSink};
 /// One row of a stream: its time and values (the columns after the time column).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamRow {
-    /// Time (s).
+    /// Time (s): the time column's value (NaN without a time column).
     pub t: f64,
-    /// Values, in the order of [`CsvStream::columns`] without the time column.
+    /// Values of every column, in the order of [`CsvStream::columns`].
     pub values: Vec<f64>,
 }
 
-/// A CSV stream: `t` first, then the channels.
+/// A CSV stream: a header of column names, then rows of numbers.
 pub struct CsvStream<R: BufRead> {
     name: String,
     reader: R,
@@ -27,6 +27,8 @@ pub struct CsvStream<R: BufRead> {
     follow: Option<Duration>,
     buf: String,
     pending: Vec<StreamRow>,
+    /// The time column, when there is one (set by [`CsvStream::start`]).
+    time: Option<usize>,
 }
 
 impl<R: BufRead> CsvStream<R> {
@@ -34,8 +36,7 @@ impl<R: BufRead> CsvStream<R> {
     /// every `follow`) rather than taken as the end of the stream.
     ///
     /// # Errors
-    /// [`MonitorError::Stream`] for an empty stream or a header that does not start with `t`
-    /// or names a column twice.
+    /// [`MonitorError::Stream`] for an empty stream or a header that names a column twice.
     pub fn new(name: &str, reader: R, follow: Option<Duration>) -> Result<Self, MonitorError> {
         let mut s = CsvStream {
             name: name.to_string(),
@@ -45,6 +46,7 @@ impl<R: BufRead> CsvStream<R> {
             follow,
             buf: String::new(),
             pending: Vec::new(),
+            time: None,
         };
         let Some(header) = s.next_line()? else {
             return Err(s.bad(
@@ -53,15 +55,6 @@ impl<R: BufRead> CsvStream<R> {
             ));
         };
         let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
-        if columns.first().map(String::as_str) != Some("t") {
-            return Err(s.bad(
-                1,
-                format!(
-                    "the first column is `{}`; a stream starts with the time column `t`",
-                    columns.first().cloned().unwrap_or_default()
-                ),
-            ));
-        }
         for (i, c) in columns.iter().enumerate() {
             if c.is_empty() || columns[..i].contains(c) {
                 return Err(s.bad(1, format!("column {} `{c}` is empty or repeated", i + 1)));
@@ -71,14 +64,9 @@ impl<R: BufRead> CsvStream<R> {
         Ok(s)
     }
 
-    /// Column names, `t` first.
+    /// Column names.
     pub fn columns(&self) -> &[String] {
         &self.columns
-    }
-
-    /// The channels (the columns after `t`).
-    pub fn channels(&self) -> Vec<String> {
-        self.columns[1..].to_vec()
     }
 
     fn bad(&self, line: u64, message: String) -> MonitorError {
@@ -174,16 +162,26 @@ impl<R: BufRead> CsvStream<R> {
                 ),
             ));
         }
-        let t = values.remove(0);
+        let t = self.time.map(|c| values[c]).unwrap_or(f64::NAN);
         Ok(StreamRow { t, values })
     }
 
     /// Read the first two rows: the stream's first time (s) and its rate (Hz), from the first
-    /// interval (rounded as a record's rate is).
+    /// interval of the time column (rounded as a record's rate is), or the given rate from 0 s.
     ///
     /// # Errors
     /// A malformed row, fewer than two rows, or a time that does not increase.
-    pub fn start(&mut self) -> Result<(f64, f64), MonitorError> {
+    pub fn start(&mut self, time: crate::record::TimeBase) -> Result<(f64, f64), MonitorError> {
+        self.time = match time {
+            crate::record::TimeBase::Column(c) => Some(c),
+            crate::record::TimeBase::Rate(r) => {
+                self.pending = vec![];
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(self.bad(1, format!("a rate of {r} Hz")));
+                }
+                return Ok((0.0, r));
+            }
+        };
         let (Some(a), Some(b)) = (self.next_row()?, self.next_row()?) else {
             return Err(self.bad(
                 self.line,
@@ -203,7 +201,7 @@ impl<R: BufRead> CsvStream<R> {
     }
 
     /// Feed the stream (after [`CsvStream::start`]) into `sink`: the channels `select`
-    /// (indices into [`CsvStream::channels`]) in blocks of at most [`BLOCK`] samples at the rate
+    /// (indices into [`CsvStream::columns`]) in blocks of at most [`BLOCK`] samples at the rate
     /// of the first interval; an interval longer than the nominal one by more than
     /// [`JITTER_TOLERANCE`] is a break ([`SampleSink::discontinuity`]). Returns the samples fed.
     ///

@@ -55,7 +55,7 @@ pub use physical_out::{
     KEYPHASOR_HIGH_V, KEYPHASOR_RISE_RAD, KEYPHASOR_WIDTH_RAD, PhysicalColumn, PhysicalLayout,
     PhysicalWriter, keyphasor_level,
 };
-pub use read::{ReadNote, ReadOptions, Record, SpeedOrigin};
+pub use read::{ReadNote, ReadOptions, Record, SpeedOrigin, ToSi};
 pub use sidecar::Sidecar;
 pub use source::{
     BLOCK_ROWS, Block, Flow, Gap, JITTER_TOLERANCE, RecordSource, TimeBase, Timeline, probe_rate,

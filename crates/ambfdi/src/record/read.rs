@@ -225,7 +225,7 @@ impl AsRef<Evidence> for Record {
 }
 
 /// Multiplies each input by its factor to SI on the way to the next sink.
-pub(super) struct ToSi<'a> {
+pub struct ToSi<'a> {
     factors: Vec<f64>,
     inner: &'a mut dyn SampleSink,
     buf: Vec<f64>,
@@ -233,7 +233,7 @@ pub(super) struct ToSi<'a> {
 
 impl<'a> ToSi<'a> {
     /// Scale by `factors` into `inner`.
-    pub(super) fn new(factors: Vec<f64>, inner: &'a mut dyn SampleSink) -> Self {
+    pub fn new(factors: Vec<f64>, inner: &'a mut dyn SampleSink) -> Self {
         ToSi {
             factors,
             inner,
