@@ -98,59 +98,7 @@ pub(super) fn bench_monitor(b: &mut Bench, rig: &Rig, detector: &Detector) -> Re
         Better::Lower,
         "",
     );
-    // Throughput: the monitor alone (samples in memory), CPU time per second of stream.
-    let seconds = if b.quick { 8.0 } else { 20.0 };
-    let n = (seconds * 1e4) as u64;
-    // The samples simulated first and kept in blocks; then only the monitor is timed (its
-    // set-up, plans and thresholds, before the clock starts).
-    let labels = detector.record_channels();
-    let events = RefCell::new(0usize);
-    let mut m = Monitor::new(
-        detector,
-        &baseline,
-        &labels,
-        EvidenceSettings::for_detector(detector, View::True),
-        MonitorSettings::default(),
-        0.0,
-        Box::new(|_| {
-            *events.borrow_mut() += 1;
-            Ok(())
-        }),
-    )?;
-    let plan = SimulationPlan::new(
-        &rig30.closed_loop()?,
-        &rig30.excitation,
-        m.labels(),
-        View::True,
-        1e4,
-    )?;
-    let mut blocks = Blocks(Vec::new());
-    let options = RunOptions {
-        seed: 3,
-        n_samples: n,
-        stationary_start: true,
-    };
-    run(&plan, options, &mut blocks, &mut |_| {})?;
-    let c = cpu_seconds();
-    for (k0, bl, y) in &blocks.0 {
-        ambfdi::simulation::SampleSink::accept_block(&mut m, *k0, 1e4, *bl, y)?;
-    }
-    let per = cpu_seconds() - c;
-    drop(m);
-    let windows_done = events.into_inner();
-    let machines = seconds / per;
-    b.figure(
-        "machines monitored in real time per core at 10 kHz (samples in memory)",
-        machines,
-        "machines",
-        format!("{machines:.0}"),
-        None,
-        Better::Higher,
-        &format!(
-            "({:.3} s CPU per {seconds} s of stream, {windows_done} windows; simulation and set-up excluded; CSV parsing not included)",
-            per
-        ),
-    );
+    throughput(b, detector, &baseline, &rig30)?;
     // False alarms: 100 hours of healthy windows by the fast path.
     let hours = if b.quick { 20.0 } else { 100.0 };
     let windows = (hours * 3600.0 / baseline.window_s) as u64;
@@ -197,6 +145,76 @@ pub(super) fn bench_monitor(b: &mut Bench, rig: &Rig, detector: &Detector) -> Re
             &format!("(the target allows {:.1} on average)", fa.allowed),
         );
     }
+    delays(b, detector, &baseline, rig, &rig30)?;
+    Ok(())
+}
+
+/// Machines per core: the monitor alone on samples in memory.
+fn throughput(b: &mut Bench, detector: &Detector, baseline: &Baseline, rig30: &Rig) -> Result<()> {
+    // Throughput: the monitor alone (samples in memory), CPU time per second of stream.
+    let seconds = if b.quick { 8.0 } else { 20.0 };
+    let n = (seconds * 1e4) as u64;
+    // The samples simulated first and kept in blocks; then only the monitor is timed (its
+    // set-up, plans and thresholds, before the clock starts).
+    let labels = detector.record_channels();
+    let events = RefCell::new(0usize);
+    let mut m = Monitor::new(
+        detector,
+        baseline,
+        &labels,
+        EvidenceSettings::for_detector(detector, View::True),
+        MonitorSettings::default(),
+        0.0,
+        Box::new(|_| {
+            *events.borrow_mut() += 1;
+            Ok(())
+        }),
+    )?;
+    let plan = SimulationPlan::new(
+        &rig30.closed_loop()?,
+        &rig30.excitation,
+        m.labels(),
+        View::True,
+        1e4,
+    )?;
+    let mut blocks = Blocks(Vec::new());
+    let options = RunOptions {
+        seed: 3,
+        n_samples: n,
+        stationary_start: true,
+    };
+    run(&plan, options, &mut blocks, &mut |_| {})?;
+    let c = cpu_seconds();
+    for (k0, bl, y) in &blocks.0 {
+        ambfdi::simulation::SampleSink::accept_block(&mut m, *k0, 1e4, *bl, y)?;
+    }
+    let per = cpu_seconds() - c;
+    drop(m);
+    let windows_done = events.into_inner();
+    let machines = seconds / per;
+    b.figure(
+        "machines monitored in real time per core at 10 kHz (samples in memory)",
+        machines,
+        "machines",
+        format!("{machines:.0}"),
+        None,
+        Better::Higher,
+        &format!(
+            "({:.3} s CPU per {seconds} s of stream, {windows_done} windows; simulation and set-up excluded; CSV parsing not included)",
+            per
+        ),
+    );
+    Ok(())
+}
+
+/// The detection delay of the paper's Table 4 and 5 faults at 30 % noise.
+fn delays(
+    b: &mut Bench,
+    detector: &Detector,
+    baseline: &Baseline,
+    rig: &Rig,
+    rig30: &Rig,
+) -> Result<()> {
     // Detection delay of the paper's faults, the fault from the start of window 3 (8 s).
     let at = (2.0 * baseline.window_s * 1e4) as u64;
     let total = at + (4.0 * baseline.window_s * 1e4) as u64;
@@ -220,9 +238,9 @@ pub(super) fn bench_monitor(b: &mut Bench, rig: &Rig, detector: &Detector) -> Re
         let (det, base) = if use_active {
             (&active, &active_baseline)
         } else {
-            (detector, &baseline)
+            (detector, baseline)
         };
-        let ev = monitor_run(det, base, &rig30, Some((fault, at)), total, 20 + i as u64)?;
+        let ev = monitor_run(det, base, rig30, Some((fault, at)), total, 20 + i as u64)?;
         let alarm = ev.iter().find_map(|e| match e {
             MonitorEvent::Alarm(a) => Some(a.clone()),
             _ => None,
