@@ -41,6 +41,25 @@ impl LineSpectra {
         self.labels.iter().position(|l| l == label)
     }
 
+    /// Keep only the lines of index `lines` (in that order).
+    pub fn select(&self, lines: &[usize]) -> LineSpectra {
+        LineSpectra {
+            labels: self.labels.clone(),
+            period: self.period,
+            bins: lines.iter().map(|&l| self.bins[l]).collect(),
+            rate_hz: self.rate_hz,
+            periods: self
+                .periods
+                .iter()
+                .map(|p| {
+                    p.iter()
+                        .map(|c| lines.iter().map(|&l| c[l]).collect())
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
     /// Keep the first `n` periods.
     pub fn truncated(&self, n: usize) -> LineSpectra {
         LineSpectra {
@@ -53,13 +72,14 @@ impl LineSpectra {
 /// A streaming sink that builds [`LineSpectra`]. Periods start at sample 0 of the stream.
 pub struct LineSpectrumSink {
     spectra: LineSpectra,
-    /// The running-speed sinusoid over one period, `cos`, `sin` of `w k h`.
-    run_basis: (Vec<f64>, Vec<f64>),
-    /// The same with its DC and line components removed (Frisch-Waugh: regressing on these gives
-    /// the joint least-squares amplitude of the running-speed sinusoid beside the lines).
-    run_resid: (Vec<f64>, Vec<f64>),
+    /// The running-speed harmonics over one period: `cos`, `sin` of `w k h` for every harmonic
+    /// that is not itself a line of the period (those are absorbed by their own line).
+    run_basis: Vec<Vec<f64>>,
+    /// The same with their DC and line components removed (Frisch-Waugh: regressing on these
+    /// gives the joint least-squares amplitudes of the harmonics beside the lines).
+    run_resid: Vec<Vec<f64>>,
     /// Inverse Gram matrix of `run_resid`.
-    run_gram_inv: [[f64; 2]; 2],
+    run_gram_inv: nalgebra::DMatrix<f64>,
     buffer: Vec<Vec<f64>>,
     fill: usize,
     start: u64,
@@ -77,16 +97,25 @@ impl LineSpectrumSink {
         rate_hz: f64,
         omega_run: f64,
     ) -> Self {
+        Self::with_harmonics(labels, period, bins, rate_hz, &[omega_run])
+    }
+
+    /// As [`LineSpectrumSink::new`], removing the sinusoids at every frequency of `harmonics`
+    /// (rad/s; for example 1x, 2x and 3x of the running speed) jointly with the lines (least
+    /// squares). A harmonic on a bin of the period is orthogonal to every other bin and only
+    /// contaminates its own line (which the caller drops); a harmonic at or above the Nyquist
+    /// frequency is skipped.
+    pub fn with_harmonics(
+        labels: Vec<String>,
+        period: usize,
+        bins: Vec<usize>,
+        rate_hz: f64,
+        harmonics: &[f64],
+    ) -> Self {
         let mut planner = RealFftPlanner::<f64>::new();
         let fft = planner.plan_fft_forward(period);
         let n = labels.len();
         let h = 1.0 / rate_hz;
-        let c0: Vec<f64> = (0..period)
-            .map(|k| (omega_run * k as f64 * h).cos())
-            .collect();
-        let s0: Vec<f64> = (0..period)
-            .map(|k| (omega_run * k as f64 * h).sin())
-            .collect();
         let resid = |v: &[f64]| -> Vec<f64> {
             let mut input = v.to_vec();
             let mut spec = fft.make_output_vec();
@@ -104,15 +133,30 @@ impl LineSpectrumSink {
             }
             out
         };
-        let (cr, sr) = (resid(&c0), resid(&s0));
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b.iter()).map(|(x, y)| x * y).sum::<f64>();
-        let (gcc, gss, gcs) = (dot(&cr, &cr), dot(&sr, &sr), dot(&cr, &sr));
-        let det = gcc * gss - gcs * gcs;
-        let gram_inv = if det.abs() > 1e-12 * (gcc * gss).max(f64::MIN_POSITIVE) {
-            [[gss / det, -gcs / det], [-gcs / det, gcc / det]]
-        } else {
-            [[0.0, 0.0], [0.0, 0.0]]
-        };
+        let mut basis = Vec::new();
+        let mut residual = Vec::new();
+        for &w in harmonics {
+            if !(w.is_finite() && w > 0.0 && w * h < std::f64::consts::PI) {
+                continue;
+            }
+            for f in [f64::cos, f64::sin] {
+                let b: Vec<f64> = (0..period).map(|k| f(w * k as f64 * h)).collect();
+                let r = resid(&b);
+                // A harmonic on a line (or on DC) leaves nothing to regress on.
+                if dot(&r, &r) > 1e-8 * dot(&b, &b) {
+                    basis.push(b);
+                    residual.push(r);
+                }
+            }
+        }
+        let k = residual.len();
+        let gram = nalgebra::DMatrix::from_fn(k, k, |i, j| dot(&residual[i], &residual[j]));
+        let gram_inv = gram
+            .clone()
+            .cholesky()
+            .map(|c| c.inverse())
+            .unwrap_or_else(|| nalgebra::DMatrix::zeros(k, k));
         LineSpectrumSink {
             spectra: LineSpectra {
                 labels,
@@ -121,8 +165,8 @@ impl LineSpectrumSink {
                 rate_hz,
                 periods: Vec::new(),
             },
-            run_basis: (c0, s0),
-            run_resid: (cr, sr),
+            run_basis: basis,
+            run_resid: residual,
             run_gram_inv: gram_inv,
             buffer: vec![vec![0.0; period]; n],
             fill: 0,
@@ -141,18 +185,21 @@ impl LineSpectrumSink {
         let n = self.planner_len;
         let mut out = Vec::with_capacity(self.buffer.len());
         let mut spec = self.fft.make_output_vec();
-        let (c0, s0) = &self.run_basis;
-        let (cr, sr) = &self.run_resid;
-        let g = self.run_gram_inv;
+        let k = self.run_basis.len();
         for buf in self.buffer.iter_mut() {
-            // The running-speed sinusoid over this period is a combination of c0 and s0 (a phase
-            // shift); its joint least-squares amplitude comes from the residualised basis.
-            let yc: f64 = buf.iter().zip(cr.iter()).map(|(v, c)| v * c).sum();
-            let ys: f64 = buf.iter().zip(sr.iter()).map(|(v, s)| v * s).sum();
-            let a = g[0][0] * yc + g[0][1] * ys;
-            let b = g[1][0] * yc + g[1][1] * ys;
-            for ((v, c), s) in buf.iter_mut().zip(c0.iter()).zip(s0.iter()) {
-                *v -= a * c + b * s;
+            // The harmonics over this period are combinations of the basis (phase shifts); their
+            // joint least-squares amplitudes come from the residualised basis.
+            let y = nalgebra::DVector::from_fn(k, |j, _| {
+                buf.iter()
+                    .zip(self.run_resid[j].iter())
+                    .map(|(v, c)| v * c)
+                    .sum::<f64>()
+            });
+            let a = &self.run_gram_inv * y;
+            for (j, b) in self.run_basis.iter().enumerate() {
+                for (v, c) in buf.iter_mut().zip(b.iter()) {
+                    *v -= a[j] * c;
+                }
             }
             let mut input = buf.clone();
             // The FFT cannot fail on buffers of the planned length.

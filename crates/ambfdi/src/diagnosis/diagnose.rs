@@ -2,7 +2,7 @@
 //! networks, the test-signal rows, their merge, the blind spots and the status.
 
 use super::DiagnosisError;
-use super::active::{ActiveDiagnosis, diagnose_active};
+use super::active::{ActiveDiagnosis, diagnose_active_at};
 use super::detector::Detector;
 use super::evidence::Evidence;
 use super::isolate::Isolation;
@@ -108,7 +108,13 @@ pub fn diagnose<E: AsRef<Evidence> + ?Sized>(
         }
     }
     let active = match (&detector.active, &evidence.spectra) {
-        (Some(ad), Some(spec)) => Some(diagnose_active(ad, spec, view)?),
+        (Some(ad), Some(spec)) => Some(diagnose_active_at(
+            ad,
+            &detector.rig,
+            spec,
+            view,
+            crate::rig::rpm_to_rad_s(speed_rpm),
+        )?),
         _ => None,
     };
     let injected: Vec<AxisId> = match (&detector.active, &active) {

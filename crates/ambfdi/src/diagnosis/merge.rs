@@ -185,6 +185,10 @@ mod tests {
             periods: 20,
             view: View::True,
             settings: ActiveSettings::default(),
+            speed_rpm: 3000.0,
+            dropped_lines_hz: vec![],
+            interval_growth: 1.0,
+            commissioned: false,
         }
     }
 

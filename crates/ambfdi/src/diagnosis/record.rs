@@ -129,7 +129,9 @@ pub fn simulate_evidence(
         view: s.view,
         window_s: s.window_s,
         rate_hz: s.rate_hz,
-        speed_rpm: None,
+        // A simulated record runs at its rig's speed; say so when it is not the detector's.
+        speed_rpm: ((rig.speed - detector.rig.speed).abs() > 1e-9 * detector.rig.speed)
+            .then(|| rig.speed_rpm()),
     };
     let mut sink = EvidenceSink::new(detector, &labels, settings)?;
     let plan = SimulationPlan::with_injection(

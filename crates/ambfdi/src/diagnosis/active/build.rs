@@ -145,6 +145,7 @@ pub fn build_active_from(
         window_s,
         settings: ActiveSettings::default(),
         signatures: vec![],
+        baseline: None,
     };
     // Healthy noise of one window, from a long healthy record at 30 % noise.
     let mut healthy = rig.clone();

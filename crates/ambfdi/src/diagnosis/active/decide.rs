@@ -222,5 +222,9 @@ pub(super) fn conclude(
         periods,
         view,
         settings: ad.settings.clone(),
+        speed_rpm: 0.0,
+        dropped_lines_hz: vec![],
+        interval_growth: 1.0,
+        commissioned: false,
     }
 }

@@ -4,12 +4,16 @@
 //! signature table computed from the model that says which faults stay indistinguishable in
 //! which measurement view.
 
+mod baseline;
 mod build;
 mod decide;
+mod speed;
 mod trend;
 
+pub use baseline::{ActiveBaseline, AxisBaseline};
 pub use build::{build_active, build_active_from, simulate_active};
 pub use decide::{decide, diagnose_active};
+pub use speed::diagnose_active_at;
 pub use trend::{ActiveBlock, BlockEstimate, active_trend};
 
 use serde::{Deserialize, Serialize};
@@ -32,6 +36,8 @@ use crate::simulation::{ChannelKind, View};
 /// | `significance` | 4 | standard deviations | > 0 |
 /// | `misfit` | 25 | whitened chi-square improvement a plant hypothesis needs | > 0 |
 /// | `distinguish` | 9 | chi-square difference that tells two hypotheses apart | > 0 |
+/// | `harmonics` | 3 | running-speed harmonics removed (1x .. `harmonics` x) | >= 1 |
+/// | `harmonic_clearance_hz` | 1.5 | Hz: test lines this close to a removed harmonic are dropped | >= 0 |
 ///
 /// Faults are decided on physical tolerances (method.md section 11: |d ib| > 3 %, |d ks| > 1 %),
 /// not on a percentile taken at one noise level, and must also be significant.
@@ -49,6 +55,20 @@ pub struct ActiveSettings {
     pub misfit: f64,
     /// Hypotheses closer than this in chi-square cannot be told apart.
     pub distinguish: f64,
+    /// Running-speed harmonics (1x, 2x, ...) removed from every period at the record's speed.
+    #[serde(default = "default_harmonics")]
+    pub harmonics: usize,
+    /// Test lines within this distance (Hz) of a removed harmonic are dropped for the record.
+    #[serde(default = "default_clearance")]
+    pub harmonic_clearance_hz: f64,
+}
+
+fn default_harmonics() -> usize {
+    3
+}
+
+fn default_clearance() -> f64 {
+    1.5
 }
 
 impl Default for ActiveSettings {
@@ -60,6 +80,8 @@ impl Default for ActiveSettings {
             significance: 4.0,
             misfit: 25.0,
             distinguish: 9.0,
+            harmonics: default_harmonics(),
+            harmonic_clearance_hz: default_clearance(),
         }
     }
 }
@@ -94,6 +116,26 @@ pub struct ActiveDiagnosis {
     pub view: View,
     /// The decision settings used.
     pub settings: ActiveSettings,
+    /// The running speed the line model and the harmonic removal were evaluated at (rpm).
+    #[serde(default)]
+    pub speed_rpm: f64,
+    /// Test lines dropped for this record because a running-speed harmonic lies within
+    /// `harmonic_clearance_hz` of them (Hz).
+    #[serde(default)]
+    pub dropped_lines_hz: Vec<f64>,
+    /// Growth of the estimates' intervals from the dropped lines (the largest ratio, over axes and
+    /// parameters, of the model-predicted standard deviation without them to that with all lines;
+    /// 1 when none is dropped).
+    #[serde(default = "one")]
+    pub interval_growth: f64,
+    /// Whether the decision is relative to a commissioned baseline (estimates then read
+    /// `nominal x estimate / baseline`).
+    #[serde(default)]
+    pub commissioned: bool,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl std::fmt::Display for ActiveDiagnosis {
@@ -112,6 +154,26 @@ impl std::fmt::Display for ActiveDiagnosis {
         } else {
             let found: Vec<String> = self.faults.iter().map(|x| x.to_string()).collect();
             write!(f, "Active: {}.", found.join("; "))?;
+        }
+        if !self.dropped_lines_hz.is_empty() {
+            let l: Vec<String> = self
+                .dropped_lines_hz
+                .iter()
+                .map(|f| format!("{f:.0}"))
+                .collect();
+            write!(
+                f,
+                " {} test line{} within {} Hz of the running-speed harmonics at {:.0} rpm dropped ({} Hz; intervals x{:.3}).",
+                l.len(),
+                if l.len() > 1 { "s" } else { "" },
+                self.settings.harmonic_clearance_hz,
+                self.speed_rpm,
+                l.join(", "),
+                self.interval_growth
+            )?;
+        }
+        if self.commissioned {
+            write!(f, " Relative to the commissioned baseline.")?;
         }
         for a in self.axes.iter().filter(|a| a.kinds.len() > 1) {
             let kinds: Vec<&str> = a.kinds.iter().map(|k| k.words()).collect();
@@ -168,6 +230,9 @@ pub struct ActiveDetector {
     pub settings: ActiveSettings,
     /// Model-computed signatures, one table per view.
     pub signatures: Vec<ActiveSignatureTable>,
+    /// The machine's commissioned healthy state, when it was commissioned.
+    #[serde(default)]
+    pub baseline: Option<ActiveBaseline>,
 }
 
 impl ActiveDetector {
@@ -212,13 +277,30 @@ impl ActiveDetector {
                 top as f64 / period_s
             )));
         }
-        Ok(LineSpectrumSink::new(
+        Ok(LineSpectrumSink::with_harmonics(
             labels,
             period,
             self.bins.clone(),
             rate_hz,
-            omega_run,
+            &self.harmonics(omega_run),
         ))
+    }
+
+    /// The running-speed harmonics removed at `omega_run` (rad/s): 1x .. `harmonics` x.
+    pub fn harmonics(&self, omega_run: f64) -> Vec<f64> {
+        (1..=self.settings.harmonics.max(1))
+            .map(|k| k as f64 * omega_run)
+            .collect()
+    }
+
+    /// Indices of the lines kept at `omega_run` (rad/s): those farther than
+    /// `harmonic_clearance_hz` from every removed harmonic.
+    pub fn kept_lines(&self, omega_run: f64) -> Vec<usize> {
+        let clear = 2.0 * std::f64::consts::PI * self.settings.harmonic_clearance_hz;
+        let h = self.harmonics(omega_run);
+        (0..self.model.omega.len())
+            .filter(|&l| h.iter().all(|w| (self.model.omega[l] - w).abs() > clear))
+            .collect()
     }
 
     /// The signature table of a view.
