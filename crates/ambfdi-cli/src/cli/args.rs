@@ -34,6 +34,8 @@ pub enum Command {
     Equations(EquationsArgs),
     /// Diagnose a recorded CSV file with a trained detector.
     Detect(DetectArgs),
+    /// Learn the machine's healthy state from its own healthy records (baseline, thresholds).
+    Commission(CommissionArgs),
     /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
     Reproduce(ReproduceArgs),
     /// Measure the speed figures (model, Lyapunov, simulation, training, study) on this machine.
@@ -157,6 +159,32 @@ pub struct DetectArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<std::path::PathBuf>,
     /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ambfdi commission`.
+#[derive(Debug, Args)]
+pub struct CommissionArgs {
+    /// The detector file written by `ambfdi train`.
+    #[arg(long, value_name = "D.json")]
+    pub detector: std::path::PathBuf,
+    /// A healthy record of the machine (repeat for several).
+    #[arg(long, value_name = "H.csv", required = true)]
+    pub data: Vec<std::path::PathBuf>,
+    /// A channel map (TOML) for the records (see `detect --map`).
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
+    /// Measurement view of the records' bearing displacements: `true` or `sensor`.
+    #[arg(long)]
+    pub view: Option<String>,
+    /// Running speed of the records (rpm); default: the map's keyphasor, the sidecar's, the rig's.
+    #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
+    pub speed: Option<f64>,
+    /// The commissioned detector to write.
+    #[arg(long, value_name = "D2.json")]
+    pub out: std::path::PathBuf,
+    /// Print the baseline, the thresholds and the warnings as JSON.
     #[arg(long)]
     pub json: bool,
 }

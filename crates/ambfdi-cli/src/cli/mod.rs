@@ -2,6 +2,7 @@
 
 mod args;
 mod bench;
+mod commission;
 mod detector;
 mod guard;
 mod interrupt;
@@ -103,6 +104,7 @@ pub fn run() -> Result<u8> {
         Command::Train(a) => done(detector::train_cmd(a)),
         Command::Equations(a) => done(detector::equations_cmd(a)),
         Command::Detect(a) => detector::detect_cmd(a),
+        Command::Commission(a) => done(commission::commission_cmd(a)),
         Command::Reproduce(a) => done(study::reproduce_cmd(a)),
         Command::Bench(a) => done(bench::bench_cmd(a)),
         Command::Report(a) => done(report::report_cmd(a)),

@@ -124,6 +124,15 @@ pub fn diagnose<E: AsRef<Evidence> + ?Sized>(
     let merged = merge(isolation.as_ref(), active.as_ref(), &injected);
     out.notes.extend(merged.notes.iter().cloned());
     if let Some(a) = &active {
+        if let Some(b) = detector.active.as_ref().and_then(|x| x.baseline.as_ref()) {
+            out.notes.push(Note::Commissioned { periods: b.periods });
+        }
+        if !a.dropped_lines_hz.is_empty() {
+            out.notes.push(Note::LinesDropped {
+                lines_hz: a.dropped_lines_hz.clone(),
+                interval_growth: a.interval_growth,
+            });
+        }
         for f in a.axes.iter().filter(|f| f.kinds.len() > 1) {
             out.notes.push(Note::Indistinguishable {
                 location: f.axis.label(),

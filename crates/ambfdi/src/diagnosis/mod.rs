@@ -4,6 +4,7 @@
 
 pub mod active;
 mod calibrate;
+mod commission;
 mod detector;
 mod diagnose;
 mod evidence;
@@ -19,6 +20,9 @@ mod trend;
 mod verdict;
 
 pub use calibrate::{CalibrationSettings, HealthyRecord, calibrate, healthy_records};
+pub use commission::{
+    BaselineEntry, CommissionSettings, CommissionWarning, Commissioning, commission,
+};
 pub use detector::{
     AxisNominal, Calibration, CalibrationRecord, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION,
     Detector, DetectorError,

@@ -408,6 +408,18 @@ pub enum Note {
         /// The detector's band (rpm).
         band: [f64; 2],
     },
+    /// The test-signal rows decide relative to a commissioned healthy state.
+    Commissioned {
+        /// Healthy test-signal periods the baseline was learned from.
+        periods: usize,
+    },
+    /// Test lines dropped for this record (a running-speed harmonic near them).
+    LinesDropped {
+        /// The dropped lines (Hz).
+        lines_hz: Vec<f64>,
+        /// Growth of the estimates' intervals.
+        interval_growth: f64,
+    },
 }
 
 impl fmt::Display for Note {
@@ -441,6 +453,23 @@ impl fmt::Display for Note {
                 f,
                 "record at {rpm:.0} rpm; the detector covers {:.0}-{:.0} rpm",
                 band[0], band[1]
+            ),
+            Note::Commissioned { periods } => write!(
+                f,
+                "faults are changes from the commissioned healthy state ({periods} test-signal periods of the machine's own records), estimates as nominal x estimate / baseline"
+            ),
+            Note::LinesDropped {
+                lines_hz,
+                interval_growth,
+            } => write!(
+                f,
+                "{} test line(s) near the running-speed harmonics dropped ({} Hz); intervals x{interval_growth:.3}",
+                lines_hz.len(),
+                lines_hz
+                    .iter()
+                    .map(|l| format!("{l:.0}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         }
     }

@@ -150,7 +150,7 @@ pub fn diagnose_active(
 }
 
 /// The estimate of `kind` at an axis from its fits, in a view.
-pub(super) fn estimate_of(
+pub fn estimate_of(
     fit: &AxisFit,
     kind: FaultKind,
     view: View,

@@ -12,8 +12,8 @@ mod trend;
 
 pub use baseline::{ActiveBaseline, AxisBaseline};
 pub use build::{build_active, build_active_from, simulate_active};
-pub use decide::{decide, diagnose_active};
-pub use speed::diagnose_active_at;
+pub use decide::{decide, diagnose_active, estimate_of};
+pub use speed::{diagnose_active_at, fit_active_at};
 pub use trend::{ActiveBlock, BlockEstimate, active_trend};
 
 use serde::{Deserialize, Serialize};

@@ -142,3 +142,21 @@ pub fn diagnose_active_at(
     d.commissioned = ad.baseline.is_some();
     Ok(d)
 }
+
+/// The fits of every axis of line spectra recorded at `speed` (rad/s), with the line model of
+/// `rig` at that speed, the lines near the running-speed harmonics dropped, no baseline applied:
+/// what commissioning learns the machine's healthy state from.
+///
+/// # Errors
+/// As [`diagnose_active_at`].
+pub fn fit_active_at(
+    ad: &ActiveDetector,
+    rig: &Rig,
+    spectra: &LineSpectra,
+    speed: f64,
+) -> Result<(Vec<crate::residual::active::AxisFit>, usize), DiagnosisError> {
+    let lines = ad.kept_lines(speed);
+    let adk = ad.restricted(rig, speed, &lines)?;
+    let s = AxisSpectra::new(&spectra.select(&lines), &adk.model)?;
+    Ok((fit_axes(&adk.model, &s, None)?, s.periods()))
+}
