@@ -32,11 +32,34 @@ fn detector() -> &'static Detector {
     D.get_or_init(|| Detector::active_only(&rig(), active().clone()))
 }
 
+/// The paper's passive networks, trained with the default settings (band calibration included).
+fn passive() -> &'static Detector {
+    static D: OnceLock<Detector> = OnceLock::new();
+    D.get_or_init(|| {
+        let cfg = ambfdi::config::load(None).unwrap();
+        let s = ambfdi::config::detector_settings(&cfg).unwrap();
+        ambfdi::diagnosis::train_detector(&cfg.rig, &s, &|_| {}).unwrap()
+    })
+}
+
 /// Unbalance per disc: (mass kg, phase rad).
 type Discs = [(f64, f64); 4];
 
 /// A record of 8 windows of 4 s at `rpm`, `noise` %, unbalance `(mass kg, phase rad)` per disc.
 fn diagnose(
+    case: &str,
+    rpm: f64,
+    noise: f64,
+    unbalance: Option<Discs>,
+    seed: u64,
+    view: View,
+) -> Diagnosis {
+    diagnose_with(detector(), case, rpm, noise, unbalance, seed, view)
+}
+
+/// As [`diagnose`] with a given detector.
+fn diagnose_with(
+    det: &Detector,
     case: &str,
     rpm: f64,
     noise: f64,
@@ -70,8 +93,8 @@ fn diagnose(
         seed,
         view,
     };
-    let evidence = simulate_evidence(detector(), &r, &settings).unwrap();
-    ambfdi::diagnosis::diagnose(detector(), &evidence).unwrap()
+    let evidence = simulate_evidence(det, &r, &settings).unwrap();
+    ambfdi::diagnosis::diagnose(det, &evidence).unwrap()
 }
 
 #[test]
@@ -158,4 +181,75 @@ fn a_bias_current_fault_off_the_rigs_speed_is_found_and_sized_within_1_percent()
         );
         assert!(e.interval[0] <= e.value && e.value <= e.interval[1]);
     }
+}
+
+#[test]
+fn passive_networks_raise_no_alarm_across_the_band_and_at_its_corners() {
+    let mut seed = 60;
+    for rpm in [2700.0, 2750.0, 2850.0, 3150.0, 3250.0, 3300.0] {
+        for view in [View::True, View::Sensor] {
+            seed += 1;
+            let d = diagnose_with(passive(), "", rpm, 30.0, None, seed, view);
+            // In the sensor view the paper's networks see no fault kind at all: inconclusive,
+            // which is no alarm.
+            let quiet = match view {
+                View::True => d.status == Status::Healthy,
+                View::Sensor => d.status == Status::Inconclusive,
+            };
+            assert!(quiet, "{rpm} rpm {view:?}: {d}");
+        }
+    }
+    for (i, (rpm, noise, u)) in [
+        (2700.0, 0.0, [(0.05e-3, 0.0); 4]),
+        (
+            2740.0,
+            60.0,
+            [(0.3e-3, 0.0), (0.3e-3, 2.0), (0.3e-3, 4.0), (0.3e-3, 1.0)],
+        ),
+        (
+            3300.0,
+            60.0,
+            [(0.05e-3, 3.0), (0.3e-3, 0.5), (0.05e-3, 5.0), (0.3e-3, 2.5)],
+        ),
+        (
+            2810.0,
+            60.0,
+            [(0.05e-3, 0.0), (0.3e-3, 3.1), (0.3e-3, 0.0), (0.05e-3, 3.1)],
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let d = diagnose_with(
+            passive(),
+            "",
+            rpm,
+            noise,
+            Some(u),
+            80 + i as u64,
+            View::True,
+        );
+        if noise == 0.0 {
+            // Noise-free at 0.05 g the derivative-filter states carry almost nothing and the
+            // plausibility check (RMS within 30x of the model's at 30 % noise) calls the record
+            // unusable: no fault alarm, but no verdict either (a known limit, README).
+            assert!(
+                matches!(d.status, Status::Healthy | Status::Unusable),
+                "{rpm} rpm {noise} % {u:?}: {d}"
+            );
+        } else {
+            assert_eq!(d.status, Status::Healthy, "{rpm} rpm {noise} % {u:?}: {d}");
+        }
+    }
+    // The controller networks keep their sensitivity at the band's low end.
+    let d = diagnose_with(
+        passive(),
+        "sensor-gain:z4=16000",
+        2700.0,
+        30.0,
+        None,
+        90,
+        View::True,
+    );
+    assert_ne!(d.status, Status::Healthy, "{d}");
 }

@@ -30,6 +30,7 @@ use crate::simulation::View;
 /// | `margin` | 3 | - | >= 1 |
 /// | `floor_percent` | 0.5 | % | >= 0 |
 /// | `seed` | 1 | - | any |
+/// | `band_points` | 9 | speeds across the band with their own healthy records (0: none) | 0 or >= 2 |
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationSettings {
     /// Sample rate (Hz).
@@ -48,6 +49,14 @@ pub struct CalibrationSettings {
     pub floor_percent: f64,
     /// Seed.
     pub seed: u64,
+    /// Speeds, evenly across the training band from end to end, calibrated with their own
+    /// healthy records (0: thresholds of the rig's speed everywhere).
+    #[serde(default = "default_band_points")]
+    pub band_points: usize,
+}
+
+fn default_band_points() -> usize {
+    9
 }
 
 impl Default for CalibrationSettings {
@@ -61,6 +70,7 @@ impl Default for CalibrationSettings {
             margin: 3.0,
             floor_percent: 0.5,
             seed: 1,
+            band_points: default_band_points(),
         }
     }
 }
@@ -265,5 +275,72 @@ pub fn calibrate(
         records,
         thresholds,
         healthy_level,
+        band: vec![],
     })
+}
+
+/// Speeds (rpm) of the band calibration: `points` evenly from one end of the band to the other.
+pub fn band_speeds(band: [f64; 2], points: usize) -> Vec<f64> {
+    let n = points.max(2);
+    (0..n)
+        .map(|i| {
+            let v = band[0] + (band[1] - band[0]) * i as f64 / (n - 1) as f64;
+            (v * 1e6).round() / 1e6
+        })
+        .collect()
+}
+
+/// Thresholds across the speed band: at each of `speeds` (rpm), healthy records at 0, 30 and 60 %
+/// noise with the rig's unbalance and two at 30 % with random unbalance of `unbalance_mass` per
+/// disc at random phases; each threshold `max(margin * max healthy MSD, floor)`. At the rig's own
+/// speed the calibration's thresholds `base` stand.
+///
+/// # Errors
+/// A failed simulation or evaluation.
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate_band(
+    rig: &Rig,
+    networks: &[TrainedNetwork],
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    speeds: &[f64],
+    unbalance_mass: [f64; 2],
+    signals: &[TestSignal],
+    base: &Calibration,
+) -> Result<Vec<super::detector::SpeedThresholds>, DiagnosisError> {
+    let mut out = Vec::new();
+    for (k, &rpm) in speeds.iter().enumerate() {
+        if (rpm - rig.speed_rpm()).abs() < 1e-6 {
+            out.push(super::detector::SpeedThresholds {
+                rpm,
+                thresholds: base.thresholds.clone(),
+            });
+            continue;
+        }
+        let r = rig.with_speed(crate::rig::rpm_to_rad_s(rpm));
+        let recs = healthy_records(
+            &r,
+            correlations,
+            settings,
+            &[0.0, 30.0, 60.0],
+            2,
+            unbalance_mass,
+            0xBA4D_0000 + k as u64,
+            signals,
+        )?;
+        let mut thresholds = BTreeMap::new();
+        for n in networks {
+            let mut worst: f64 = 0.0;
+            for rec in &recs {
+                let m = network_msd(n, &rec.values, 1.0).map_err(DiagnosisError::Data)?;
+                worst = worst.max(m.msd_percent);
+            }
+            thresholds.insert(
+                n.spec.name.clone(),
+                (settings.margin * worst).max(settings.floor_percent),
+            );
+        }
+        out.push(super::detector::SpeedThresholds { rpm, thresholds });
+    }
+    Ok(out)
 }

@@ -72,6 +72,51 @@ pub struct Calibration {
     pub thresholds: BTreeMap<String, f64>,
     /// Healthy output level per network at the nominal operating point (for the level variant).
     pub healthy_level: BTreeMap<String, f64>,
+    /// Thresholds at speeds across the band (healthy records at each, its corners included); a
+    /// record between two of them takes the larger (empty: `thresholds` at every speed).
+    #[serde(default)]
+    pub band: Vec<SpeedThresholds>,
+}
+
+/// Thresholds calibrated at one speed of the band.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeedThresholds {
+    /// Speed (rpm).
+    pub rpm: f64,
+    /// Threshold (%) per network.
+    pub thresholds: BTreeMap<String, f64>,
+}
+
+impl Calibration {
+    /// The threshold (%) of a network at `rpm`: at a calibrated speed its own, between two the
+    /// larger of theirs, outside the band's calibrated speeds the nearest; `thresholds` without a
+    /// band calibration.
+    pub fn threshold_at(&self, name: &str, rpm: f64) -> Option<f64> {
+        let base = self.thresholds.get(name).copied();
+        if self.band.is_empty() || !rpm.is_finite() {
+            return base;
+        }
+        let at = |s: &SpeedThresholds| s.thresholds.get(name).copied();
+        if let Some(s) = self.band.iter().find(|s| (s.rpm - rpm).abs() < 1e-6) {
+            return at(s).or(base);
+        }
+        let lo = self
+            .band
+            .iter()
+            .filter(|s| s.rpm < rpm)
+            .max_by(|a, b| a.rpm.total_cmp(&b.rpm));
+        let hi = self
+            .band
+            .iter()
+            .filter(|s| s.rpm > rpm)
+            .min_by(|a, b| a.rpm.total_cmp(&b.rpm));
+        [lo, hi]
+            .into_iter()
+            .flatten()
+            .filter_map(at)
+            .reduce(f64::max)
+            .or(base)
+    }
 }
 
 /// Nominal parameters of an AMB axis (for estimates).

@@ -8,7 +8,7 @@ use super::evidence::Evidence;
 use super::isolate::Isolation;
 use super::merge::merge;
 use super::outcome::{Diagnosis, RecordSummary};
-use super::passive::{PassiveEvidence, passive};
+use super::passive::{PassiveEvidence, passive_at};
 use super::verdict::{BlindSpot, DataProblem, DiagnosedFault, Note, Remedy, Status};
 use crate::bearing::AxisId;
 use crate::fault::FaultKind;
@@ -89,7 +89,7 @@ pub fn diagnose<E: AsRef<Evidence> + ?Sized>(
     let (passive_ev, isolation) = if detector.networks.is_empty() {
         (None, None)
     } else {
-        let (ev, iso) = passive(detector, &evidence.windows, view, s.window_s)?;
+        let (ev, iso) = passive_at(detector, &evidence.windows, view, s.window_s, speed_rpm)?;
         (Some(ev), Some(iso))
     };
     if let Some(ev) = &passive_ev {

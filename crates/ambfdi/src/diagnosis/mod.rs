@@ -19,13 +19,15 @@ mod train;
 mod trend;
 mod verdict;
 
-pub use calibrate::{CalibrationSettings, HealthyRecord, calibrate, healthy_records};
+pub use calibrate::{
+    CalibrationSettings, HealthyRecord, band_speeds, calibrate, calibrate_band, healthy_records,
+};
 pub use commission::{
     BaselineEntry, CommissionSettings, CommissionWarning, Commissioning, commission,
 };
 pub use detector::{
     AxisNominal, Calibration, CalibrationRecord, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION,
-    Detector, DetectorError,
+    Detector, DetectorError, SpeedThresholds,
 };
 pub use diagnose::{IMPLAUSIBLE_RATIO, SATURATED_FRACTION, diagnose};
 pub use evidence::{
@@ -35,7 +37,7 @@ pub use isolate::{Isolation, isolate};
 pub use merge::{Merged, merge};
 pub use msd::{NetworkMsd, WindowValues, network_msd};
 pub use outcome::{Diagnosis, RecordSummary};
-pub use passive::{PassiveEvidence, passive, t975};
+pub use passive::{PassiveEvidence, passive, passive_at, t975};
 pub use record::{
     RecordSettings, simulate_evidence, simulate_windows, simulate_windows_derived,
     simulate_windows_with,

@@ -59,6 +59,20 @@ pub fn passive(
     view: View,
     window_s: f64,
 ) -> Result<(PassiveEvidence, Isolation), DiagnosisError> {
+    passive_at(detector, values, view, window_s, detector.rig.speed_rpm())
+}
+
+/// As [`passive`] for a record at `rpm`: the thresholds calibrated at that speed of the band.
+///
+/// # Errors
+/// As [`passive`].
+pub fn passive_at(
+    detector: &Detector,
+    values: &WindowValues,
+    view: View,
+    window_s: f64,
+    rpm: f64,
+) -> Result<(PassiveEvidence, Isolation), DiagnosisError> {
     if values.rows.is_empty() {
         return Err(DiagnosisError::Data(
             "no complete window to evaluate".into(),
@@ -84,7 +98,10 @@ pub fn passive(
         let m = network_msd(n, values, lvl).map_err(DiagnosisError::Data)?;
         ev.msd.insert(name.clone(), m.msd_percent);
         ev.level.insert(name.clone(), m.level_percent);
-        let t = detector.calibration.thresholds[name];
+        let t = detector
+            .calibration
+            .threshold_at(name, rpm)
+            .unwrap_or(detector.calibration.thresholds[name]);
         ev.thresholds.insert(
             name.clone(),
             (t * scale).max(detector.calibration.floor_percent),

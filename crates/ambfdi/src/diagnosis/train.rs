@@ -6,7 +6,9 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::DiagnosisError;
-use super::calibrate::{CalibrationSettings, calibrate, healthy_records};
+use super::calibrate::{
+    CalibrationSettings, band_speeds, calibrate, calibrate_band, healthy_records,
+};
 use super::detector::{AxisNominal, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION, Detector};
 use super::msd::network_msd;
 use super::signature::signature_table;
@@ -184,7 +186,7 @@ pub fn train_detector(
         networks.push(n);
     }
     progress(Stage::Networks);
-    let calibration = calibrate(
+    let mut calibration = calibrate(
         rig,
         &networks,
         &corrs,
@@ -192,6 +194,20 @@ pub fn train_detector(
         ts.unbalance_mass,
         &signals,
     )?;
+    // The band's corners: low-vibration speeds and antiresonances the random training set rarely
+    // visits; no false alarm anywhere in the band at 0-60 % noise and 0.05-0.3 g per disc.
+    if settings.calibration.band_points >= 2 {
+        calibration.band = calibrate_band(
+            rig,
+            &networks,
+            &corrs,
+            &settings.calibration,
+            &band_speeds(ts.speed_range(rig), settings.calibration.band_points),
+            [0.05e-3, 0.3e-3],
+            &signals,
+            &calibration,
+        )?;
+    }
     progress(Stage::Calibration);
     let mut signatures = Vec::new();
     for view in [View::True, View::Sensor] {
@@ -275,6 +291,7 @@ impl Detector {
             records: vec![],
             thresholds: BTreeMap::new(),
             healthy_level: BTreeMap::new(),
+            band: vec![],
         };
         let mut d = Detector {
             format: DETECTOR_FORMAT.into(),

@@ -360,6 +360,11 @@ fn recalibrate(
         }
         let t = model.max(settings.margin * worst);
         d.calibration.thresholds.insert(name.clone(), t);
+        for b in d.calibration.band.iter_mut() {
+            if let Some(v) = b.thresholds.get_mut(name) {
+                *v = v.max(settings.margin * worst);
+            }
+        }
     }
     Ok(d.calibration.thresholds.clone())
 }
