@@ -148,3 +148,44 @@ fn commissioning_on_a_faulty_record_warns_and_names_the_axis() {
     );
     assert!(c.warnings[0].to_string().contains("not healthy"));
 }
+
+#[test]
+fn model_updating_recovers_the_machines_parameters_and_the_baseline_returns_to_nominal() {
+    let recs = [record("", 1001), record("", 1002)];
+    let rig = nominal();
+    let settings = CommissionSettings {
+        fit: ambfdi::diagnosis::FitParameter::parse_list(
+            "youngs_modulus,disc_mass,structural_beta,kz",
+            &rig,
+        )
+        .unwrap(),
+        ..CommissionSettings::default()
+    };
+    let c = commission(detector(), &recs, &settings).unwrap();
+    let u = c.update.as_ref().unwrap();
+    assert!(u.chi2_after < u.chi2_before, "{u:?}");
+    let truth = machine();
+    for p in &u.parameters {
+        let k = ambfdi::diagnosis::FitParameter::parse_list(&p.name, &rig).unwrap()[0];
+        let want = k.value(&truth);
+        // Within 3 of its own standard deviations of the machine's value.
+        assert!(
+            (p.value - want).abs() < 3.0 * p.sd,
+            "{}: {} +- {} for {want}",
+            p.name,
+            p.value,
+            p.sd
+        );
+    }
+    let ib = c
+        .baseline
+        .iter()
+        .find(|e| e.axis == "z1" && e.parameter == "bias_current")
+        .unwrap();
+    assert!((ib.estimate / 0.307 - 1.0).abs() < 0.005, "{ib:?}");
+    let d = diagnose(&c.detector, &record("bias-current:z1=0.26", 1005)).unwrap();
+    only_fault(&d, FaultKind::BiasCurrent, "z1", 0.26, 0.015);
+    let text = ambfdi::config::updated_rig_file(ambfdi::config::DEFAULT_RIG, "default", u).unwrap();
+    let back = parse(&text, "updated").unwrap().rig;
+    assert!((back.rotor.discs[0].mass - u.parameters[1].value).abs() < 1e-12);
+}

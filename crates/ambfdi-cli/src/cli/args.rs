@@ -181,6 +181,16 @@ pub struct CommissionArgs {
     /// Running speed of the records (rpm); default: the map's keyphasor, the sidecar's, the rig's.
     #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
     pub speed: Option<f64>,
+    /// Model updating before the baseline: fit these parameters to the healthy injected records
+    /// (comma-separated: youngs_modulus, disc_mass (every disc), disc_mass_K, structural_beta, kz).
+    #[arg(long, value_name = "LIST")]
+    pub fit: Option<String>,
+    /// With --fit: write the updated rig file here (needs --config, the detector's rig file).
+    #[arg(long, value_name = "F.toml")]
+    pub rig_out: Option<std::path::PathBuf>,
+    /// The rig file the detector was trained from (for --rig-out).
+    #[arg(long, value_name = "RIG.toml")]
+    pub config: Option<std::path::PathBuf>,
     /// The commissioned detector to write.
     #[arg(long, value_name = "D2.json")]
     pub out: std::path::PathBuf,

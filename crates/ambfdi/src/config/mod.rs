@@ -5,6 +5,7 @@ mod build;
 mod detector;
 mod ross;
 pub mod schema;
+mod update;
 
 pub use build::{MAX_CONTROLLER_ORDER, MAX_ELEMENTS, MAX_SPEED_RPM, MAX_STATES, build_rig};
 pub use detector::{
@@ -12,6 +13,7 @@ pub use detector::{
 };
 pub use ross::{RossConversion, from_ross};
 pub use schema::RigFile;
+pub use update::updated_rig_file;
 
 use std::path::Path;
 

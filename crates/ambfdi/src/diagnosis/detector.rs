@@ -74,7 +74,7 @@ pub struct Calibration {
     pub healthy_level: BTreeMap<String, f64>,
     /// Thresholds at speeds across the band (healthy records at each, its corners included); a
     /// record between two of them takes the larger (empty: `thresholds` at every speed).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub band: Vec<SpeedThresholds>,
 }
 

@@ -23,7 +23,8 @@ pub use calibrate::{
     CalibrationSettings, HealthyRecord, band_speeds, calibrate, calibrate_band, healthy_records,
 };
 pub use commission::{
-    BaselineEntry, CommissionSettings, CommissionWarning, Commissioning, commission,
+    BaselineEntry, CommissionSettings, CommissionWarning, Commissioning, FIT_NAMES, FitParameter,
+    FittedParameter, ModelUpdate, commission, update_model,
 };
 pub use detector::{
     AxisNominal, Calibration, CalibrationRecord, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION,

@@ -56,10 +56,16 @@ pub struct ActiveSettings {
     /// Hypotheses closer than this in chi-square cannot be told apart.
     pub distinguish: f64,
     /// Running-speed harmonics (1x, 2x, ...) removed from every period at the record's speed.
-    #[serde(default = "default_harmonics")]
+    #[serde(
+        default = "default_harmonics",
+        skip_serializing_if = "is_default_harmonics"
+    )]
     pub harmonics: usize,
     /// Test lines within this distance (Hz) of a removed harmonic are dropped for the record.
-    #[serde(default = "default_clearance")]
+    #[serde(
+        default = "default_clearance",
+        skip_serializing_if = "is_default_clearance"
+    )]
     pub harmonic_clearance_hz: f64,
 }
 
@@ -69,6 +75,16 @@ fn default_harmonics() -> usize {
 
 fn default_clearance() -> f64 {
     1.5
+}
+
+// The defaults are left out of a detector file, so that files written before these settings
+// existed keep their checksum (and read with the defaults).
+fn is_default_harmonics(v: &usize) -> bool {
+    *v == default_harmonics()
+}
+
+fn is_default_clearance(v: &f64) -> bool {
+    *v == default_clearance()
 }
 
 impl Default for ActiveSettings {
@@ -231,7 +247,7 @@ pub struct ActiveDetector {
     /// Model-computed signatures, one table per view.
     pub signatures: Vec<ActiveSignatureTable>,
     /// The machine's commissioned healthy state, when it was commissioned.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub baseline: Option<ActiveBaseline>,
 }
 

@@ -5,6 +5,10 @@
 //! records were not healthy, or the model is far off). Diagnosis with the commissioned detector
 //! reports faults as changes from this state, in absolute units (`nominal x estimate / baseline`).
 
+mod update;
+
+pub use update::{FIT_NAMES, FitParameter, FittedParameter, ModelUpdate, update_model};
+
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
@@ -40,6 +44,9 @@ pub struct CommissionSettings {
     pub tolerance_amplifier_gain: f64,
     /// Factor on the largest MSD of the healthy records.
     pub margin: f64,
+    /// Model parameters fitted to the healthy injected records before the baseline (none: the
+    /// baseline absorbs the model's error).
+    pub fit: Vec<FitParameter>,
 }
 
 impl Default for CommissionSettings {
@@ -49,6 +56,7 @@ impl Default for CommissionSettings {
             tolerance_sensor_gain: 0.05,
             tolerance_amplifier_gain: 0.10,
             margin: 3.0,
+            fit: vec![],
         }
     }
 }
@@ -100,6 +108,8 @@ pub struct Commissioning {
     pub records: usize,
     /// Loud warnings.
     pub warnings: Vec<CommissionWarning>,
+    /// Model updating, when asked for.
+    pub update: Option<ModelUpdate>,
 }
 
 /// Inverse-variance mean of estimates, its standard deviation widened by the scatter between
@@ -257,7 +267,18 @@ pub fn commission(
     let mut out = detector.clone();
     let mut baseline = Vec::new();
     let mut warned = Vec::new();
+    let mut update = None;
     if let Some(ad) = &detector.active {
+        let speed =
+            |r: &Evidence| rpm_to_rad_s(r.settings.speed_rpm.unwrap_or(detector.rig.speed_rpm()));
+        if !settings.fit.is_empty() {
+            let recs: Vec<(&crate::correlation::LineSpectra, f64)> = records
+                .iter()
+                .filter_map(|r| r.spectra.as_ref().map(|s| (s, speed(r))))
+                .collect();
+            update = Some(update_model(ad, &detector.rig, &recs, &settings.fit)?);
+        }
+        let model_rig = update.as_ref().map(|u| &u.rig).unwrap_or(&detector.rig);
         let mut fits: Vec<Vec<AxisFit>> = Vec::new();
         let mut periods = 0;
         let mut speeds = Vec::new();
@@ -269,7 +290,7 @@ pub fn commission(
                 ))
             })?;
             let rpm = r.settings.speed_rpm.unwrap_or(detector.rig.speed_rpm());
-            let (f, p) = fit_active_at(ad, &detector.rig, spec, rpm_to_rad_s(rpm))?;
+            let (f, p) = fit_active_at(ad, model_rig, spec, rpm_to_rad_s(rpm))?;
             fits.push(f);
             periods += p;
             speeds.push(rpm);
@@ -292,7 +313,7 @@ pub fn commission(
                 view,
                 periods,
                 speeds_rpm: speeds,
-                rig: None,
+                rig: update.as_ref().map(|u| u.rig.clone()),
             });
         }
     }
@@ -304,6 +325,7 @@ pub fn commission(
         thresholds,
         records: records.len(),
         warnings: warned,
+        update,
     })
 }
 

@@ -405,3 +405,25 @@ fn sensor_hypothesis(rows: &MeanRows, nominal: &NominalPlant, a: usize) -> (Esti
     };
     (sensor_gain_plant, chi_s)
 }
+
+/// The whitened plant-row residuals `(D_bb X - kz X - g C) / sigma` at the model's parameters,
+/// real and imaginary parts of every axis and line (the command form, `g = ki kp`): what model
+/// updating minimises.
+pub fn plant_residuals(model: &LineModel, s: &AxisSpectra, noise: &LineNoise) -> Vec<f64> {
+    let rows = MeanRows {
+        model,
+        s,
+        noise,
+        nl: model.omega.len(),
+    };
+    let mut v = Vec::with_capacity(2 * model.axes.len() * rows.nl);
+    for b in 0..model.axes.len() {
+        for l in 0..rows.nl {
+            let e = (rows.y(b, l) - rows.x(b, l) * model.kz[b] - rows.input(b, l) * model.g[b])
+                / noise.plant[b][l].sqrt();
+            v.push(e.re);
+            v.push(e.im);
+        }
+    }
+    v
+}

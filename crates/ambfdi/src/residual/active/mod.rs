@@ -13,7 +13,7 @@ mod line_model;
 mod noise;
 mod spectra;
 
-pub use fit::{AxisFit, Estimate, fit_axes};
+pub use fit::{AxisFit, Estimate, fit_axes, plant_residuals};
 pub use line_model::LineModel;
 pub use noise::{LineNoise, line_noise};
 pub use spectra::{AxisSpectra, active_channels, predicted_spectra};
