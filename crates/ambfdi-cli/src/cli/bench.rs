@@ -198,6 +198,7 @@ pub fn bench_cmd(a: BenchArgs) -> Result<()> {
     let detector = bench_detector(&mut b, &rig)?;
     bench_records(&mut b, &rig, &detector)?;
     bench_active(&mut b, &rig)?;
+    bench_commission(&mut b, &rig)?;
     let load_after = load_average();
     let (wall, cpu) = (secs(wall0), cpu_seconds() - cpu0);
     if a.json {
@@ -634,6 +635,67 @@ fn bench_active(b: &mut Bench, rig: &Rig) -> Result<()> {
         Better::Lower,
         "",
     );
+    Ok(())
+}
+
+/// `commission` on two healthy 32 s records of a machine a few per cent off its model (disc 1
+/// mass +4 %, E -3 %, structural damping x2), evidence given, with and without model updating.
+fn bench_commission(b: &mut Bench, rig: &Rig) -> Result<()> {
+    b.section("Commissioning (two healthy 32 s records, multisine on z1, z4, 30 % noise)");
+    use ambfdi::diagnosis::active::build_active;
+    use ambfdi::diagnosis::{
+        CommissionSettings, Detector, FitParameter, RecordSettings, commission, simulate_evidence,
+    };
+    let axes: Vec<ambfdi::bearing::AxisId> = rig
+        .amb_axes()
+        .into_iter()
+        .filter(|a| a.direction == ambfdi::rotor::Direction::Z)
+        .collect();
+    let inj = ambfdi::excitation::InjectionSettings::multisine(axes);
+    let detector = Detector::active_only(rig, build_active(rig, &inj, 1e4, 4.0, 1)?);
+    let mut machine = rig.clone();
+    machine.rotor.discs[0].mass *= 1.04;
+    machine
+        .rotor
+        .elements
+        .iter_mut()
+        .for_each(|e| e.youngs_modulus *= 0.97);
+    machine.rotor.structural_beta *= 2.0;
+    machine.excitation.noise = machine.excitation.noise.at_level(30.0);
+    let mut records = Vec::new();
+    for seed in [1001, 1002] {
+        let s = RecordSettings {
+            rate_hz: 1e4,
+            window_s: 4.0,
+            windows: 8,
+            seed,
+            view: View::True,
+        };
+        records.push(simulate_evidence(&detector, &machine, &s)?);
+    }
+    let plain = CommissionSettings::default();
+    let fit = CommissionSettings {
+        fit: FitParameter::parse_list("youngs_modulus,disc_mass,structural_beta,kz", rig)?,
+        ..CommissionSettings::default()
+    };
+    for (what, settings) in [
+        ("baseline only", &plain),
+        ("with --fit (7 parameters)", &fit),
+    ] {
+        let t = best(3, || {
+            commission(&detector, &records, settings)?;
+            Ok(())
+        })?;
+        b.figure(
+            &format!("commission, evidence given, {what}"),
+            1e3 * t,
+            "ms",
+            format!("{:.1} ms", 1e3 * t),
+            None,
+            Better::Lower,
+            "",
+        );
+    }
     Ok(())
 }
 
