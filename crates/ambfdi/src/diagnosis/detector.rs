@@ -88,16 +88,28 @@ pub struct SpeedThresholds {
 }
 
 impl Calibration {
-    /// The threshold (%) of a network at `rpm`: at a calibrated speed its own, between two the
-    /// larger of theirs, outside the band's calibrated speeds the nearest; `thresholds` without a
-    /// band calibration.
+    /// The threshold (%) of a network at `rpm`: at a calibrated speed (within 2 % of the band's
+    /// step) its own, between two the larger of theirs, outside the band's calibrated speeds the
+    /// nearest; `thresholds` without a band calibration.
     pub fn threshold_at(&self, name: &str, rpm: f64) -> Option<f64> {
         let base = self.thresholds.get(name).copied();
         if self.band.is_empty() || !rpm.is_finite() {
             return base;
         }
         let at = |s: &SpeedThresholds| s.thresholds.get(name).copied();
-        if let Some(s) = self.band.iter().find(|s| (s.rpm - rpm).abs() < 1e-6) {
+        // A measured speed (keyphasor) is a calibrated one within 2 % of the band's step.
+        let step = self
+            .band
+            .windows(2)
+            .map(|w| (w[1].rpm - w[0].rpm).abs())
+            .fold(f64::INFINITY, f64::min);
+        let snap = if step.is_finite() { 0.02 * step } else { 1e-6 };
+        if let Some(s) = self
+            .band
+            .iter()
+            .filter(|s| (s.rpm - rpm).abs() <= snap)
+            .min_by(|a, b| (a.rpm - rpm).abs().total_cmp(&(b.rpm - rpm).abs()))
+        {
             return at(s).or(base);
         }
         let lo = self
@@ -318,5 +330,37 @@ impl Detector {
     /// A network by name.
     pub fn network(&self, name: &str) -> Option<&TrainedNetwork> {
         self.networks.iter().find(|n| n.spec.name == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_between_calibrated_speeds_takes_the_larger_threshold() {
+        let band = |rpm: f64, t: f64| SpeedThresholds {
+            rpm,
+            thresholds: BTreeMap::from([("A4".to_string(), t)]),
+        };
+        let c = Calibration {
+            rate_hz: 1e4,
+            window_s: 4.0,
+            windows: 8,
+            margin: 3.0,
+            floor_percent: 0.5,
+            records: vec![],
+            thresholds: BTreeMap::from([("A4".to_string(), 0.5)]),
+            healthy_level: BTreeMap::new(),
+            band: vec![band(2700.0, 17.0), band(2850.0, 1.6), band(3000.0, 0.5)],
+        };
+        assert_eq!(c.threshold_at("A4", 3000.0), Some(0.5));
+        // A keyphasor's 2999.9 rpm is the calibrated 3000 rpm.
+        assert_eq!(c.threshold_at("A4", 2999.9), Some(0.5));
+        assert_eq!(c.threshold_at("A4", 2900.0), Some(1.6));
+        assert_eq!(c.threshold_at("A4", 2750.0), Some(17.0));
+        assert_eq!(c.threshold_at("A4", 2600.0), Some(17.0));
+        assert_eq!(c.threshold_at("A4", 3100.0), Some(0.5));
+        assert_eq!(c.threshold_at("A1", 3100.0), None);
     }
 }
