@@ -36,6 +36,8 @@ pub enum Command {
     Detect(DetectArgs),
     /// Watch a stream of samples: a decision per window, alarms with a calibrated false-alarm rate.
     Monitor(MonitorArgs),
+    /// Learn the machine's healthy state from its own healthy records (baseline, thresholds).
+    Commission(CommissionArgs),
     /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
     Reproduce(ReproduceArgs),
     /// Measure the speed figures (model, Lyapunov, simulation, training, study) on this machine.
@@ -162,6 +164,42 @@ pub struct DetectArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<std::path::PathBuf>,
     /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `ambfdi commission`.
+#[derive(Debug, Args)]
+pub struct CommissionArgs {
+    /// The detector file written by `ambfdi train`.
+    #[arg(long, value_name = "D.json")]
+    pub detector: std::path::PathBuf,
+    /// A healthy record of the machine (repeat for several).
+    #[arg(long, value_name = "H.csv", required = true)]
+    pub data: Vec<std::path::PathBuf>,
+    /// A channel map (TOML) for the records (see `detect --map`).
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
+    /// Measurement view of the records' bearing displacements: `true` or `sensor`.
+    #[arg(long)]
+    pub view: Option<String>,
+    /// Running speed of the records (rpm); default: the map's keyphasor, the sidecar's, the rig's.
+    #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
+    pub speed: Option<f64>,
+    /// Model updating before the baseline: fit these parameters to the healthy injected records
+    /// (comma-separated: youngs_modulus, disc_mass (every disc), disc_mass_K, structural_beta, kz).
+    #[arg(long, value_name = "LIST")]
+    pub fit: Option<String>,
+    /// With --fit: write the updated rig file here (needs --config, the detector's rig file).
+    #[arg(long, value_name = "F.toml")]
+    pub rig_out: Option<std::path::PathBuf>,
+    /// The rig file the detector was trained from (for --rig-out).
+    #[arg(long, value_name = "RIG.toml")]
+    pub config: Option<std::path::PathBuf>,
+    /// The commissioned detector to write.
+    #[arg(long, value_name = "D2.json")]
+    pub out: std::path::PathBuf,
+    /// Print the baseline, the thresholds and the warnings as JSON.
     #[arg(long)]
     pub json: bool,
 }

@@ -2,13 +2,13 @@
 //! networks, the test-signal rows, their merge, the blind spots and the status.
 
 use super::DiagnosisError;
-use super::active::{ActiveDiagnosis, diagnose_active};
+use super::active::{ActiveDiagnosis, diagnose_active_at};
 use super::detector::Detector;
 use super::evidence::Evidence;
 use super::isolate::Isolation;
 use super::merge::merge;
 use super::outcome::{Diagnosis, RecordSummary};
-use super::passive::{PassiveEvidence, passive};
+use super::passive::{PassiveEvidence, passive_at};
 use super::verdict::{BlindSpot, DataProblem, DiagnosedFault, Note, Remedy, Status};
 use crate::bearing::AxisId;
 use crate::fault::FaultKind;
@@ -89,7 +89,7 @@ pub fn diagnose<E: AsRef<Evidence> + ?Sized>(
     let (passive_ev, isolation) = if detector.networks.is_empty() {
         (None, None)
     } else {
-        let (ev, iso) = passive(detector, &evidence.windows, view, s.window_s)?;
+        let (ev, iso) = passive_at(detector, &evidence.windows, view, s.window_s, speed_rpm)?;
         (Some(ev), Some(iso))
     };
     if let Some(ev) = &passive_ev {
@@ -108,7 +108,13 @@ pub fn diagnose<E: AsRef<Evidence> + ?Sized>(
         }
     }
     let active = match (&detector.active, &evidence.spectra) {
-        (Some(ad), Some(spec)) => Some(diagnose_active(ad, spec, view)?),
+        (Some(ad), Some(spec)) => Some(diagnose_active_at(
+            ad,
+            &detector.rig,
+            spec,
+            view,
+            crate::rig::rpm_to_rad_s(speed_rpm),
+        )?),
         _ => None,
     };
     let injected: Vec<AxisId> = match (&detector.active, &active) {
@@ -118,6 +124,15 @@ pub fn diagnose<E: AsRef<Evidence> + ?Sized>(
     let merged = merge(isolation.as_ref(), active.as_ref(), &injected);
     out.notes.extend(merged.notes.iter().cloned());
     if let Some(a) = &active {
+        if let Some(b) = detector.active.as_ref().and_then(|x| x.baseline.as_ref()) {
+            out.notes.push(Note::Commissioned { periods: b.periods });
+        }
+        if !a.dropped_lines_hz.is_empty() {
+            out.notes.push(Note::LinesDropped {
+                lines_hz: a.dropped_lines_hz.clone(),
+                interval_growth: a.interval_growth,
+            });
+        }
         for f in a.axes.iter().filter(|f| f.kinds.len() > 1) {
             out.notes.push(Note::Indistinguishable {
                 location: f.axis.label(),

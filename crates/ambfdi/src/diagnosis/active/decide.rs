@@ -150,7 +150,7 @@ pub fn diagnose_active(
 }
 
 /// The estimate of `kind` at an axis from its fits, in a view.
-pub(super) fn estimate_of(
+pub fn estimate_of(
     fit: &AxisFit,
     kind: FaultKind,
     view: View,
@@ -222,5 +222,9 @@ pub(super) fn conclude(
         periods,
         view,
         settings: ad.settings.clone(),
+        speed_rpm: 0.0,
+        dropped_lines_hz: vec![],
+        interval_growth: 1.0,
+        commissioned: false,
     }
 }
