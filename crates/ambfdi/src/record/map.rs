@@ -188,7 +188,11 @@ impl ChannelMap {
     /// )?;
     /// assert_eq!(map.channels[0].signal, "sensor:z1");
     /// assert!((map.channels[0].to_si - 1e-3).abs() < 1e-18);
-    /// let err = ambfdi::record::ChannelMap::parse("[[channel]]\ncolumn = \"P1\"\nsignal = \"sensor:q1\"\nunit = \"V\"\n", "m.toml").unwrap_err();
+    /// let err = ambfdi::record::ChannelMap::parse(
+    ///     "rate_hz = 5000.0\n[[channel]]\ncolumn = \"P1\"\nsignal = \"sensor:q1\"\nunit = \"V\"\n",
+    ///     "m.toml",
+    /// )
+    /// .unwrap_err();
     /// assert!(err.to_string().contains("sensor:q1"), "{err}");
     /// # Ok::<(), ambfdi::record::MapError>(())
     /// ```
