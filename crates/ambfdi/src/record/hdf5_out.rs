@@ -10,7 +10,6 @@ use hdf5_pure::{AttrValue, FileBuilder};
 use super::IoError;
 use super::output::OutputFile;
 use super::writer::{ColumnBuffer, RecordWriter};
-use crate::simulation::{SampleSink, SimulationError};
 
 fn failed(path: &Path, e: impl std::fmt::Display) -> IoError {
     IoError::Content {
@@ -80,21 +79,7 @@ impl Hdf5Writer {
     }
 }
 
-impl SampleSink for Hdf5Writer {
-    fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
-        self.buffer.accept(k, t, y)
-    }
-
-    fn accept_block(
-        &mut self,
-        k0: u64,
-        rate: f64,
-        b: usize,
-        y: &[f64],
-    ) -> Result<(), SimulationError> {
-        self.buffer.accept_block(k0, rate, b, y)
-    }
-}
+super::writer::buffered_sink!(Hdf5Writer);
 
 impl RecordWriter for Hdf5Writer {
     fn finish(self: Box<Self>) -> Result<(), IoError> {

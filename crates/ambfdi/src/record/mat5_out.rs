@@ -7,7 +7,6 @@ use std::path::Path;
 use super::IoError;
 use super::output::OutputFile;
 use super::writer::{ColumnBuffer, RecordWriter};
-use crate::simulation::{SampleSink, SimulationError};
 
 /// The bytes of one `double` column-vector variable.
 fn variable(name: &str, data: &[f64]) -> Result<Vec<u8>, String> {
@@ -107,21 +106,7 @@ impl Mat5Writer {
     }
 }
 
-impl SampleSink for Mat5Writer {
-    fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
-        self.buffer.accept(k, t, y)
-    }
-
-    fn accept_block(
-        &mut self,
-        k0: u64,
-        rate: f64,
-        b: usize,
-        y: &[f64],
-    ) -> Result<(), SimulationError> {
-        self.buffer.accept_block(k0, rate, b, y)
-    }
-}
+super::writer::buffered_sink!(Mat5Writer);
 
 impl RecordWriter for Mat5Writer {
     fn finish(self: Box<Self>) -> Result<(), IoError> {

@@ -24,7 +24,6 @@ use super::output::OutputFile;
 use super::source::{BLOCK_ROWS, Block, Flow, RecordSource};
 use super::table::stream_columns;
 use super::writer::{ColumnBuffer, RecordWriter};
-use crate::simulation::{SampleSink, SimulationError};
 
 fn pq(path: &str, e: impl std::fmt::Display) -> IoError {
     IoError::Content {
@@ -251,21 +250,7 @@ impl ParquetWriter {
     }
 }
 
-impl SampleSink for ParquetWriter {
-    fn accept(&mut self, k: u64, t: f64, y: &[f64]) -> Result<(), SimulationError> {
-        self.buffer.accept(k, t, y)
-    }
-
-    fn accept_block(
-        &mut self,
-        k0: u64,
-        rate: f64,
-        b: usize,
-        y: &[f64],
-    ) -> Result<(), SimulationError> {
-        self.buffer.accept_block(k0, rate, b, y)
-    }
-}
+super::writer::buffered_sink!(ParquetWriter);
 
 impl RecordWriter for ParquetWriter {
     fn finish(self: Box<Self>) -> Result<(), IoError> {

@@ -85,3 +85,31 @@ impl SampleSink for ColumnBuffer {
         Ok(())
     }
 }
+
+/// `SampleSink` for a writer that gathers its samples in a `buffer: ColumnBuffer` field and writes
+/// the file whole in [`RecordWriter::finish`].
+macro_rules! buffered_sink {
+    ($writer:ty) => {
+        impl $crate::simulation::SampleSink for $writer {
+            fn accept(
+                &mut self,
+                k: u64,
+                t: f64,
+                y: &[f64],
+            ) -> Result<(), $crate::simulation::SimulationError> {
+                self.buffer.accept(k, t, y)
+            }
+
+            fn accept_block(
+                &mut self,
+                k0: u64,
+                rate: f64,
+                b: usize,
+                y: &[f64],
+            ) -> Result<(), $crate::simulation::SimulationError> {
+                self.buffer.accept_block(k0, rate, b, y)
+            }
+        }
+    };
+}
+pub(crate) use buffered_sink;
