@@ -5,6 +5,8 @@
 
 use std::collections::BTreeSet;
 
+use rayon::prelude::*;
+
 use ambfdi::diagnosis::{Detector, RecordSettings, Status, diagnose, simulate_evidence};
 use ambfdi::fault::{apply, parse_fault};
 use ambfdi::simulation::View;
@@ -50,7 +52,8 @@ fn seeds_one_to_five_isolate_alike() {
         "sensor-gain:z1=18050",
         "sensor-gain:z4=18050",
     ];
-    let detectors: Vec<Detector> = (1..=5).map(trained).collect();
+    // Trained side by side (each detector is the same at any thread count).
+    let detectors: Vec<Detector> = (1..=5u64).into_par_iter().map(trained).collect();
     // The small faults on two records each.
     let records = cases.iter().enumerate().flat_map(|(i, c)| {
         let n = if c.ends_with("18050") { 2 } else { 1 };

@@ -26,6 +26,10 @@ pub struct CsvStream<R: BufRead> {
     line: u64,
     follow: Option<Duration>,
     buf: String,
+    /// The last whole line read (its end trimmed); kept to reuse its allocation.
+    cur: String,
+    /// The fields of the last row parsed by [`CsvStream::feed`] (reused).
+    values: Vec<f64>,
     pending: Vec<StreamRow>,
     /// The time column, when there is one (set by [`CsvStream::start`]).
     time: Option<usize>,
@@ -45,16 +49,18 @@ impl<R: BufRead> CsvStream<R> {
             line: 0,
             follow,
             buf: String::new(),
+            cur: String::new(),
+            values: Vec::new(),
             pending: Vec::new(),
             time: None,
         };
-        let Some(header) = s.next_line()? else {
+        if !s.next_line()? {
             return Err(s.bad(
                 1,
                 "the stream is empty (expected a header `t,<channels>`)".into(),
             ));
-        };
-        let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        }
+        let columns: Vec<String> = s.cur.split(',').map(|c| c.trim().to_string()).collect();
         for (i, c) in columns.iter().enumerate() {
             if c.is_empty() || columns[..i].contains(c) {
                 return Err(s.bad(1, format!("column {} `{c}` is empty or repeated", i + 1)));
@@ -77,8 +83,9 @@ impl<R: BufRead> CsvStream<R> {
         }
     }
 
-    /// The next whole line (without its end), waiting for it with `follow`; `None` at the end.
-    fn next_line(&mut self) -> Result<Option<String>, MonitorError> {
+    /// The next whole line (without its end) into `cur`, waiting for it with `follow`;
+    /// `false` at the end.
+    fn next_line(&mut self) -> Result<bool, MonitorError> {
         loop {
             if let Some(l) = self.try_line()? {
                 return Ok(l);
@@ -86,9 +93,9 @@ impl<R: BufRead> CsvStream<R> {
         }
     }
 
-    /// The next whole line; `Ok(None)` when following and none has arrived yet (after one
-    /// poll interval), `Ok(Some(None))` at the end.
-    fn try_line(&mut self) -> Result<Option<Option<String>>, MonitorError> {
+    /// The next whole line into `cur`: `Ok(Some(true))`; `Ok(None)` when following and none
+    /// has arrived yet (after one poll interval); `Ok(Some(false))` at the end.
+    fn try_line(&mut self) -> Result<Option<bool>, MonitorError> {
         loop {
             let n = self
                 .reader
@@ -97,29 +104,26 @@ impl<R: BufRead> CsvStream<R> {
                     name: self.name.clone(),
                     message: e.to_string(),
                 })?;
-            if self.buf.ends_with('\n') {
-                self.line += 1;
-                let l = self.buf.trim_end().to_string();
-                self.buf.clear();
-                if l.is_empty() {
-                    continue;
-                }
-                return Ok(Some(Some(l)));
-            }
-            if n == 0 {
+            let whole = self.buf.ends_with('\n');
+            if !whole && n == 0 {
                 match self.follow {
                     Some(d) => {
                         std::thread::sleep(d);
                         return Ok(None);
                     }
-                    None if self.buf.trim().is_empty() => return Ok(Some(None)),
-                    None => {
-                        self.line += 1;
-                        let l = self.buf.trim_end().to_string();
-                        self.buf.clear();
-                        return Ok(Some(Some(l)));
-                    }
+                    None if self.buf.trim().is_empty() => return Ok(Some(false)),
+                    None => {}
                 }
+            }
+            if whole || n == 0 {
+                self.line += 1;
+                self.cur.clear();
+                self.cur.push_str(self.buf.trim_end());
+                self.buf.clear();
+                if self.cur.is_empty() && whole {
+                    continue;
+                }
+                return Ok(Some(true));
             }
         }
     }
@@ -130,22 +134,23 @@ impl<R: BufRead> CsvStream<R> {
     /// [`MonitorError::Stream`] naming the line: a field that is not a finite number, or a row
     /// of another length than the header.
     pub fn next_row(&mut self) -> Result<Option<StreamRow>, MonitorError> {
-        let Some(l) = self.next_line()? else {
+        if !self.next_line()? {
             return Ok(None);
-        };
-        self.parse(l).map(Some)
+        }
+        let mut values = Vec::with_capacity(self.columns.len());
+        let t = self.parse(&mut values)?;
+        Ok(Some(StreamRow { t, values }))
     }
 
-    /// A row's fields.
-    fn parse(&mut self, l: String) -> Result<StreamRow, MonitorError> {
-        let mut values = Vec::with_capacity(self.columns.len());
-        for (i, f) in l.split(',').enumerate() {
-            let v: f64 = f.trim().parse().map_err(|_| {
-                self.bad(
-                    self.line,
-                    format!("field {} `{}` is not a number", i + 1, f.trim()),
-                )
-            })?;
+    /// The fields of the line in `cur` into `values`; returns the row's time (NaN without a
+    /// time column).
+    fn parse(&mut self, values: &mut Vec<f64>) -> Result<f64, MonitorError> {
+        values.clear();
+        for (i, f) in self.cur.split(',').enumerate() {
+            let f = f.trim();
+            let Ok(v) = fast_float2::parse::<f64, _>(f) else {
+                return Err(self.bad(self.line, format!("field {} `{f}` is not a number", i + 1)));
+            };
             if !v.is_finite() {
                 let col = self.columns.get(i).cloned().unwrap_or_default();
                 return Err(self.bad(self.line, format!("`{col}` = {v} is not finite")));
@@ -162,8 +167,7 @@ impl<R: BufRead> CsvStream<R> {
                 ),
             ));
         }
-        let t = self.time.map(|c| values[c]).unwrap_or(f64::NAN);
-        Ok(StreamRow { t, values })
+        Ok(self.time.map(|c| values[c]).unwrap_or(f64::NAN))
     }
 
     /// Read the first two rows: the stream's first time (s) and its rate (Hz), from the first
@@ -219,13 +223,21 @@ impl<R: BufRead> CsvStream<R> {
         let (mut b, mut k, mut k0) = (0usize, 0u64, 0u64);
         let mut t_prev = f64::NAN;
         let sink_err = |e: crate::simulation::SimulationError| MonitorError::Output(e.to_string());
-        loop {
-            let row = match self.pending.pop() {
-                Some(r) => Some(r),
-                None => match self.try_line()? {
-                    Some(Some(l)) => Some(self.parse(l)?),
-                    Some(None) => None,
-                    None => {
+        let mut values = std::mem::take(&mut self.values);
+        let result = loop {
+            let t = match self.pending.pop() {
+                Some(r) => {
+                    values = r.values;
+                    r.t
+                }
+                None => match self.try_line() {
+                    Ok(Some(true)) => match self.parse(&mut values) {
+                        Ok(t) => t,
+                        Err(e) => break Err(e),
+                    },
+                    Ok(Some(false)) => break Ok(()),
+                    Err(e) => break Err(e),
+                    Ok(None) => {
                         // Nothing new yet: hand on what is there, so a window closes as soon
                         // as its last sample has arrived.
                         if b > 0 {
@@ -237,9 +249,8 @@ impl<R: BufRead> CsvStream<R> {
                     }
                 },
             };
-            let Some(r) = row else { break };
             if k > 0 {
-                let dev = (r.t - t_prev - h) / h;
+                let dev = (t - t_prev - h) / h;
                 if dev > JITTER_TOLERANCE {
                     if b > 0 {
                         sink.accept_block(k0, rate, b, &compact(&y, b, n))
@@ -248,18 +259,17 @@ impl<R: BufRead> CsvStream<R> {
                     }
                     sink.discontinuity().map_err(sink_err)?;
                 } else if dev < -JITTER_TOLERANCE {
-                    return Err(self.bad(
+                    break Err(self.bad(
                         self.line,
                         format!(
-                            "time {} s follows {t_prev} s by less than the sample interval {h:e} s allows",
-                            r.t
+                            "time {t} s follows {t_prev} s by less than the sample interval {h:e} s allows"
                         ),
                     ));
                 }
             }
-            t_prev = r.t;
+            t_prev = t;
             for (c, &i) in select.iter().enumerate() {
-                y[c * BLOCK + b] = r.values[i];
+                y[c * BLOCK + b] = values[i];
             }
             b += 1;
             k += 1;
@@ -267,7 +277,9 @@ impl<R: BufRead> CsvStream<R> {
                 sink.accept_block(k0, rate, b, &y).map_err(sink_err)?;
                 (k0, b) = (k0 + b as u64, 0);
             }
-        }
+        };
+        self.values = values;
+        result?;
         if b > 0 {
             sink.accept_block(k0, rate, b, &compact(&y, b, n))
                 .map_err(sink_err)?;

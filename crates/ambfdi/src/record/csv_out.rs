@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use super::IoError;
+use super::float_text::push_shortest;
 use super::output::OutputFile;
 use crate::simulation::{SampleSink, SimulationError};
 
@@ -19,9 +20,10 @@ pub fn metadata_path(csv: &Path) -> PathBuf {
 /// form that reads back to the same f64.
 pub struct CsvWriter {
     out: OutputFile,
-    line: String,
+    line: Vec<u8>,
     /// Per column, the factor from SI to the file's unit (empty: SI).
     factors: Vec<f64>,
+    digits: zmij::Buffer,
 }
 
 impl CsvWriter {
@@ -34,8 +36,9 @@ impl CsvWriter {
         out.write_all(format!("t,{}\n", labels.join(",")).as_bytes())?;
         Ok(CsvWriter {
             out,
-            line: String::with_capacity(64 * (labels.len() + 1)),
+            line: Vec::with_capacity(64 * (labels.len() + 1)),
             factors: Vec::new(),
+            digits: zmij::Buffer::new(),
         })
     }
 
@@ -54,8 +57,9 @@ impl CsvWriter {
         out.write_all(format!("{time},{}\n", columns.join(",")).as_bytes())?;
         Ok(CsvWriter {
             out,
-            line: String::with_capacity(64 * (columns.len() + 1)),
+            line: Vec::with_capacity(64 * (columns.len() + 1)),
             factors,
+            digits: zmij::Buffer::new(),
         })
     }
 
@@ -68,24 +72,26 @@ impl CsvWriter {
     }
 
     fn row(&mut self, t: f64, y: &[f64]) -> Result<(), SimulationError> {
-        use std::fmt::Write as _;
+        use std::io::Write as _;
         self.line.clear();
         let _ = write!(self.line, "{t}");
         if self.factors.is_empty() {
-            for v in y {
-                let _ = write!(self.line, ",{v:e}");
+            for &v in y {
+                self.line.push(b',');
+                push_shortest(&mut self.line, v, &mut self.digits);
             }
         } else {
             for (v, f) in y.iter().zip(self.factors.iter()) {
-                let _ = write!(self.line, ",{:e}", v * f);
+                self.line.push(b',');
+                push_shortest(&mut self.line, v * f, &mut self.digits);
             }
         }
-        self.line.push('\n');
+        self.line.push(b'\n');
         let path = self.out.name();
         self.out
             .writer()
             .map_err(|e| SimulationError::Sink(e.to_string()))?
-            .write_all(self.line.as_bytes())
+            .write_all(&self.line)
             .map_err(|e| SimulationError::Sink(format!("{path}: {e}")))
     }
 }

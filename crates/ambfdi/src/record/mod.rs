@@ -7,6 +7,7 @@ mod array_layout;
 mod binary;
 mod csv_out;
 mod csv_source;
+mod float_text;
 #[cfg(feature = "hdf5")]
 mod hdf5;
 #[cfg(feature = "hdf5")]

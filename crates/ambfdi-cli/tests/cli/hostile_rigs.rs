@@ -4,8 +4,7 @@
 //! makes `rig check`, `model` or `covariance` crash, and one `rig check` accepts, `simulate`
 //! accepts.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::time::{Duration, Instant};
 

@@ -2,8 +2,7 @@
 //! `monitor --data - --json`; no alarm before the fault, an alarm naming it soon after; and a
 //! long healthy stream without alarms.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::process::{Command, Stdio};
 
@@ -47,13 +46,14 @@ fn alarms(lines: &[Value]) -> Vec<&Value> {
         .collect()
 }
 
-fn train(dir: &std::path::Path, name: &str, extra: &[&str]) -> String {
-    let det = dir.join(name).to_string_lossy().into_owned();
-    let mut args = vec!["train", "--out", det.as_str()];
-    args.extend_from_slice(extra);
-    let o = run(&args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    det
+/// The shared detectors (trained once per run): passive, or with test signals on z1 and z4.
+fn detector(active: bool) -> &'static str {
+    let t = if active {
+        active_detector()
+    } else {
+        passive_detector()
+    };
+    t.path.to_str().unwrap()
 }
 
 /// The fault starts at 30 s: no window that ends by 30 s alarms, and an alarm naming `kind` at
@@ -94,10 +94,9 @@ fn check_onset(lines: &[Value], kind: &str, axis: &str) -> f64 {
 
 #[test]
 fn a_sensor_fault_that_starts_at_30_s_alarms_within_three_windows() {
-    let dir = scratch("monitor-sensor");
-    let det = train(&dir, "d.json", &[]);
+    let det = detector(false);
     let lines = monitor_stream(
-        &det,
+        det,
         &[
             "--duration",
             "60",
@@ -117,10 +116,9 @@ fn a_sensor_fault_that_starts_at_30_s_alarms_within_three_windows() {
 
 #[test]
 fn a_bias_current_fault_seen_by_test_signals_alarms_within_three_windows() {
-    let dir = scratch("monitor-bias");
-    let det = train(&dir, "da.json", &["--inject", "z1,z4"]);
+    let det = detector(true);
     let lines = monitor_stream(
-        &det,
+        det,
         &[
             "--duration",
             "60",
@@ -142,10 +140,9 @@ fn a_bias_current_fault_seen_by_test_signals_alarms_within_three_windows() {
 
 #[test]
 fn ten_minutes_of_a_healthy_machine_at_30_percent_noise_raise_no_alarm() {
-    let dir = scratch("monitor-healthy");
-    let det = train(&dir, "d.json", &[]);
+    let det = detector(false);
     let lines = monitor_stream(
-        &det,
+        det,
         &[
             "--duration",
             "600",
@@ -169,15 +166,15 @@ fn ten_minutes_of_a_healthy_machine_at_30_percent_noise_raise_no_alarm() {
 #[test]
 fn bad_streams_are_errors_naming_the_line() {
     let dir = scratch("monitor-bad");
-    let det = train(&dir, "d.json", &[]);
+    let det = detector(false);
     let bad = write(&dir, "bad.csv", "t,z1\n0,1\n0.0001,x\n");
-    let o = run(&["monitor", "--detector", &det, "--data", &bad]);
+    let o = run(&["monitor", "--detector", det, "--data", &bad]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("line 3"), "{}", stderr(&o));
     let o = run(&[
         "monitor",
         "--detector",
-        &det,
+        det,
         "--data",
         &bad,
         "--false-alarm-hours",
@@ -190,7 +187,7 @@ fn bad_streams_are_errors_naming_the_line() {
 #[test]
 fn a_growing_file_is_followed_and_each_window_reported_when_its_last_sample_arrives() {
     let dir = scratch("monitor-follow");
-    let det = train(&dir, "d.json", &[]);
+    let det = detector(false);
     let full = dir.join("full.csv");
     let o = run(&[
         "simulate",
@@ -215,14 +212,7 @@ fn a_growing_file_is_followed_and_each_window_reported_when_its_last_sample_arri
     std::fs::write(&grow, &text[..cut]).unwrap();
     let out = dir.join("out.jsonl");
     let mut child = Command::new(env!("CARGO_BIN_EXE_ambfdi"))
-        .args([
-            "monitor",
-            "--detector",
-            &det,
-            "--follow",
-            "--json",
-            "--data",
-        ])
+        .args(["monitor", "--detector", det, "--follow", "--json", "--data"])
         .arg(&grow)
         .stdout(std::fs::File::create(&out).unwrap())
         .stderr(Stdio::null())
@@ -262,7 +252,7 @@ fn a_growing_file_is_followed_and_each_window_reported_when_its_last_sample_arri
 #[test]
 fn a_logger_stream_is_read_through_its_channel_map() {
     let dir = scratch("monitor-map");
-    let det = train(&dir, "da.json", &["--inject", "z1,z4"]);
+    let det = detector(true);
     let rec = dir.join("phys.csv");
     let o = run(&[
         "simulate",
@@ -281,7 +271,7 @@ fn a_logger_stream_is_read_through_its_channel_map() {
     let o = run(&[
         "monitor",
         "--detector",
-        &det,
+        det,
         "--data",
         rec.to_str().unwrap(),
         "--map",

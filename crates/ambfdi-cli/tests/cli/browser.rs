@@ -4,13 +4,11 @@
 //! label drawn (each with its unit, checked here from the page). Skips, with a note, where
 //! Chromium is not installed; CI installs it.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::common::{active_detector, run, scratch, stderr};
 use ambfdi_cli::plot;
-use common::{run, scratch, stderr};
 
 fn chromium() -> bool {
     Command::new("sh")
@@ -77,10 +75,8 @@ fn the_pages_figures_keep_their_text_clear_of_the_frames_in_chromium() {
         return;
     }
     let dir = scratch("browser");
-    let det = dir.join("d.json");
+    let det = &active_detector().path;
     let data = dir.join("r.csv");
-    let o = run(&["train", "--inject", "z1,z4", "--out", det.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let o = run(&[
         "simulate",
         "--duration",

@@ -4,15 +4,13 @@
 //! names every case of the study; a record's page opens with its verdict and what to do.
 //! Failures are clear and leave no partial page.
 
-mod common;
-
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use crate::common::{assert_user_error, passive_detector, run, scratch, stderr};
 use ambfdi::study::paper;
 use ambfdi_cli::plot;
-use common::{assert_user_error, run, scratch, stderr};
 
 /// The figures of a study's report, their size and the axis labels each must carry.
 fn study_figures() -> Vec<(&'static str, (u32, u32), Vec<&'static str>)> {
@@ -101,12 +99,7 @@ fn study_report() -> &'static Path {
 /// One detector trained for the tests that need one (a few seconds).
 fn detector() -> &'static str {
     static PATH: OnceLock<String> = OnceLock::new();
-    PATH.get_or_init(|| {
-        let det = scratch("report-detector").join("d.json");
-        let o = run(&["train", "--out", det.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        det.to_string_lossy().into_owned()
-    })
+    PATH.get_or_init(|| passive_detector().path.to_string_lossy().into_owned())
 }
 
 fn svg_texts(path: &Path) -> Vec<String> {
@@ -402,7 +395,7 @@ fn bad_input_fails_clearly_and_leaves_no_page() {
     assert!(!out.join("index.html").exists());
     let o = run(&["report", "--window", "1", "--out", out.to_str().unwrap()]);
     assert_user_error(&o, &["--window"]);
-    let bad = common::write(&dir, "bad.json", "{\"format\": \"ambfdi-detector\"");
+    let bad = crate::common::write(&dir, "bad.json", "{\"format\": \"ambfdi-detector\"");
     let o = run(&["report", "--detector", &bad, "--out", out.to_str().unwrap()]);
     assert_user_error(&o, &["corrupt"]);
     let o = run(&[
@@ -413,7 +406,7 @@ fn bad_input_fails_clearly_and_leaves_no_page() {
         out.to_str().unwrap(),
     ]);
     assert_user_error(&o, &["--view"]);
-    let file = common::write(&dir, "plain-file", "x");
+    let file = crate::common::write(&dir, "plain-file", "x");
     let o = run(&["reproduce", "--report", &format!("{file}/sub")]);
     assert_user_error(&o, &["--report"]);
 }

@@ -4,8 +4,7 @@
 //! concurrent writers leave one whole file; signals and failures leave no temporary and no empty
 //! directory; a failing standard output is an error, not a panic.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 

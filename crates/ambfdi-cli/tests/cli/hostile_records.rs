@@ -3,8 +3,7 @@
 //! another rig is said to be so; and a fuzz-like property: no generated record makes `detect`
 //! crash, and none whose read channels were broken is called healthy.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -1,14 +1,11 @@
 //! Test-signal injection through the binary: `simulate --inject`, `train --inject`, `detect`.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn injected_records_carry_the_signals_and_detect_reports_estimates() {
     let dir = scratch("active");
-    let det = dir.join("d.json");
-    let o = run(&["train", "--inject", "z1,z4", "--out", det.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let det = &active_detector().path;
     let faulty = dir.join("f.csv");
     let o = run(&[
         "simulate",

@@ -177,3 +177,43 @@ pub fn assert_clean_message(o: &Output, what: &str) {
         );
     }
 }
+
+/// A detector trained once per test run (by the first test that asks) with `train ARGS`:
+/// its path and what `train` printed.
+pub struct Trained {
+    /// The detector file.
+    pub path: PathBuf,
+    /// `train`'s standard output.
+    pub stdout: String,
+}
+
+fn train_once(
+    cell: &'static std::sync::OnceLock<Trained>,
+    name: &str,
+    extra: &[&str],
+) -> &'static Trained {
+    cell.get_or_init(|| {
+        let path = scratch(&format!("shared-{name}")).join("detector.json");
+        let mut args = vec!["train"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", path.to_str().unwrap()]);
+        let o = run(&args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        Trained {
+            path,
+            stdout: stdout(&o),
+        }
+    })
+}
+
+/// The embedded rig's detector with the default settings (`train`).
+pub fn passive_detector() -> &'static Trained {
+    static CELL: std::sync::OnceLock<Trained> = std::sync::OnceLock::new();
+    train_once(&CELL, "passive", &[])
+}
+
+/// The embedded rig's detector with test signals on z1 and z4 (`train --inject z1,z4`).
+pub fn active_detector() -> &'static Trained {
+    static CELL: std::sync::OnceLock<Trained> = std::sync::OnceLock::new();
+    train_once(&CELL, "active", &["--inject", "z1,z4"])
+}

@@ -1,7 +1,6 @@
 //! `train`, `equations`, `detect` and `reproduce` through the real binary.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -9,13 +8,10 @@ use std::sync::OnceLock;
 fn detector_file() -> &'static PathBuf {
     static P: OnceLock<PathBuf> = OnceLock::new();
     P.get_or_init(|| {
-        let dir = scratch("trained");
-        let p = dir.join("detector.json");
-        let o = run(&["train", "--out", p.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let out = stdout(&o);
+        let t = passive_detector();
+        let out = &t.stdout;
         assert!(out.contains("A1c") && out.contains("ErrorGoal"), "{out}");
-        p
+        t.path.clone()
     })
 }
 

@@ -1,8 +1,7 @@
 //! Same inputs and seed, same bytes: every output file of `train`, `simulate`, `reproduce --json`,
 //! `reproduce --out` and `reproduce --report` is identical between runs, on one thread or two.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 use std::process::{Command, Output};

@@ -1,8 +1,7 @@
 //! `commission` through the binary: the baseline as JSON, the commissioned detector read by
 //! `detect`, the updated rig file, and the errors of misused flags.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn simulate(dir: &std::path::Path, name: &str, seed: &str, extra: &[&str]) -> String {
     let out = dir.join(name);

@@ -1,7 +1,6 @@
 //! The `rig`, `model` and `campbell` subcommands, driven through the real binary.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn rig_default_prints_a_commented_rig_with_units() {

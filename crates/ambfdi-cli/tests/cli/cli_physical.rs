@@ -3,8 +3,7 @@
 //! them in the sensor view; `--exit-status` gives the verdict to a monitoring system; bad maps
 //! are clear errors.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::{Path, PathBuf};
 
@@ -47,9 +46,7 @@ fn detect(det: &Path, rec: &Path, map: &Path, extra: &[&str]) -> std::process::O
 #[test]
 fn physical_records_with_an_active_detector_are_found_and_sized() {
     let dir = scratch("physical-active");
-    let det = dir.join("da.json");
-    let o = run(&["train", "--inject", "z1,z4", "--out", det.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let det = &active_detector().path;
     let (rec, map) = simulate(&dir, "healthy", &["--inject", "z1,z4", "--seed", "3"]);
     let header = std::fs::read_to_string(&rec)
         .unwrap()
@@ -74,7 +71,7 @@ fn physical_records_with_an_active_detector_are_found_and_sized() {
         !header.contains("xc1"),
         "a logger records no controller state: {header}"
     );
-    let o = detect(&det, &rec, &map, &[]);
+    let o = detect(det, &rec, &map, &[]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     assert!(stderr(&o).contains("from the keyphasor"), "{}", stderr(&o));
     for (fault, kind, axis, truth) in [
@@ -82,7 +79,7 @@ fn physical_records_with_an_active_detector_are_found_and_sized() {
         ("sensor-gain:z4=16000", "sensor-gain", "z4", 16000.0),
     ] {
         let (rec, map) = simulate(&dir, kind, &["--inject", "z1,z4", "--fault", fault]);
-        let o = detect(&det, &rec, &map, &["--json"]);
+        let o = detect(det, &rec, &map, &["--json"]);
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         // Sensor view: sensor gain and bias current cannot be told apart; both are hypotheses.
         assert_eq!(o.status.code(), Some(3), "{v}");

@@ -1,7 +1,6 @@
 //! `covariance`, `simulate` and `correlate` through the real binary.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 fn weak_rig(dir: &std::path::Path) -> String {
     let text = default_rig().replace(
