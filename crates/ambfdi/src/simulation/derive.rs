@@ -276,28 +276,145 @@ fn cubic_hold(
 /// Samples handed on to the inner sink at a time.
 const OUT_BLOCK: usize = 512;
 
+/// Stride of a channel in the pending outputs: one cache line more than [`OUT_BLOCK`], so that
+/// the channels of one sample do not all fall in the same cache set (a 4 KiB stride would).
+const PENDING_STRIDE: usize = OUT_BLOCK + 8;
+
+/// The plan's ops grouped by kind (channel first), so that each sample runs one tight loop per
+/// kind; every value is computed by the same operations as [`Op`] describes.
+#[derive(Debug, Default)]
+struct Kernels {
+    /// `(channel, input)`.
+    input: Vec<(usize, usize)>,
+    /// `(channel, input, factor)`.
+    scaled: Vec<(usize, usize, f64)>,
+    /// `(channel, replay, state)`.
+    state: Vec<(usize, usize, usize)>,
+    /// `(channel, replay)`.
+    output: Vec<(usize, usize)>,
+    /// `(channel, source channel)`.
+    velocity: Vec<(usize, usize)>,
+}
+
+impl Kernels {
+    fn new(ops: &[Op]) -> Self {
+        let mut k = Kernels::default();
+        for (c, op) in ops.iter().enumerate() {
+            match *op {
+                Op::Input(i) => k.input.push((c, i)),
+                Op::Scaled(i, f) => k.scaled.push((c, i, f)),
+                Op::ReplayState(r, s) => k.state.push((c, r, s)),
+                Op::ReplayOutput(r) => k.output.push((c, r)),
+                Op::Velocity(src) => k.velocity.push((c, src)),
+            }
+        }
+        k
+    }
+}
+
+/// A replay's recurrence and state, flat: `phi` column-major (`phi[j * k + i]`), `g[j * k + i]`.
+#[derive(Debug)]
+struct ReplayRun {
+    input: usize,
+    phi: Vec<f64>,
+    g: Vec<f64>,
+    c: Vec<f64>,
+    d: f64,
+    /// State at the latest sample reached, and the next one being formed.
+    x: Vec<f64>,
+    next: Vec<f64>,
+    /// The last four sensor inputs, oldest first.
+    v: [f64; 4],
+}
+
+impl ReplayRun {
+    fn new(r: &Replay) -> Self {
+        let k = r.controller.order();
+        ReplayRun {
+            input: r.input,
+            phi: r.phi.as_slice().to_vec(),
+            g: (0..4 * k).map(|e| r.g[e / k][e % k]).collect(),
+            c: r.controller.c.iter().copied().collect(),
+            d: r.controller.d,
+            x: vec![0.0; k],
+            next: vec![0.0; k],
+            v: [0.0; 4],
+        }
+    }
+
+    /// Advance by one sample: `x <- phi x + sum_j g_j v_j` (the cubic hold). Column by column,
+    /// so the `k` sums run side by side, each still adding its terms in the order of `j`.
+    fn advance(&mut self) {
+        match self.x.len() {
+            2 => self.advance_fixed::<2>(),
+            4 => self.advance_fixed::<4>(),
+            6 => self.advance_fixed::<6>(),
+            8 => self.advance_fixed::<8>(),
+            _ => self.advance_any(),
+        }
+    }
+
+    /// [`ReplayRun::advance`] for order `K`, the sums held in registers (the same terms in the
+    /// same order as [`ReplayRun::advance_any`], so the same bits).
+    fn advance_fixed<const K: usize>(&mut self) {
+        let mut acc = [0.0_f64; K];
+        for (j, xj) in self.x.iter().enumerate() {
+            let col = &self.phi[j * K..(j + 1) * K];
+            for i in 0..K {
+                acc[i] += col[i] * xj;
+            }
+        }
+        for (j, vj) in self.v.iter().enumerate() {
+            let gj = &self.g[j * K..(j + 1) * K];
+            for i in 0..K {
+                acc[i] += vj * gj[i];
+            }
+        }
+        self.x.copy_from_slice(&acc);
+    }
+
+    /// [`ReplayRun::advance`] for any order.
+    fn advance_any(&mut self) {
+        let k = self.x.len();
+        self.next.fill(0.0);
+        for (j, xj) in self.x.iter().enumerate() {
+            let col = &self.phi[j * k..(j + 1) * k];
+            for (acc, p) in self.next.iter_mut().zip(col) {
+                *acc += p * xj;
+            }
+        }
+        for (j, vj) in self.v.iter().enumerate() {
+            let gj = &self.g[j * k..(j + 1) * k];
+            for (acc, g) in self.next.iter_mut().zip(gj) {
+                *acc += vj * g;
+            }
+        }
+        self.x.copy_from_slice(&self.next);
+    }
+
+    /// The controller output `c x + d v` at the sample the state has reached.
+    fn output(&self) -> f64 {
+        let cx: f64 = self.c.iter().zip(self.x.iter()).map(|(a, b)| a * b).sum();
+        cx + self.d * self.v[2]
+    }
+}
+
 /// A sample sink that derives the detector's channels from recorded inputs and feeds them to
 /// another sink, in the order of [`Derivation::outputs`], in blocks: call
 /// [`DerivingSink::finish`] after the last sample to hand on the rest.
 pub struct DerivingSink<'a> {
     plan: Derivation,
     inner: &'a mut dyn SampleSink,
-    /// Per replay: `phi` row-major (`n x n`) and the four `g` columns, flat.
-    phi: Vec<Vec<f64>>,
-    g: Vec<[Vec<f64>; 4]>,
-    /// Replay states, at the latest sample each has reached.
-    x: Vec<Vec<f64>>,
-    next: Vec<f64>,
-    /// The last four sensor inputs of each replay, oldest first.
-    v: Vec<[f64; 4]>,
-    /// The last five rows of every channel (a ring by sample index).
-    ring: Vec<Vec<f64>>,
+    kernels: Kernels,
+    replays: Vec<ReplayRun>,
+    /// The last five rows of every channel (a ring by sample index), row `s` at `s * channels`.
+    ring: Vec<f64>,
     /// Samples seen since the start or the last discontinuity.
     seen: u64,
     /// Samples emitted.
     emitted: u64,
-    /// Outputs not yet handed on, channel-major with stride [`OUT_BLOCK`], and how many samples
-    /// it holds; `block` compacts a partial one for the hand-over.
+    /// Outputs not yet handed on, channel-major with stride [`PENDING_STRIDE`], and how many
+    /// samples it holds; `block` compacts them for the hand-over.
     pending: Vec<f64>,
     fill: usize,
     block: Vec<f64>,
@@ -307,41 +424,15 @@ impl<'a> DerivingSink<'a> {
     /// Derive with `plan` into `inner`.
     pub fn new(plan: Derivation, inner: &'a mut dyn SampleSink) -> Self {
         let n = plan.channels.len();
-        let phi = plan
-            .replays
-            .iter()
-            .map(|r| {
-                let k = r.controller.order();
-                (0..k * k).map(|e| r.phi[(e / k, e % k)]).collect()
-            })
-            .collect();
-        let g = plan
-            .replays
-            .iter()
-            .map(|r| std::array::from_fn(|j| r.g[j].iter().copied().collect()))
-            .collect();
-        let order = plan
-            .replays
-            .iter()
-            .map(|r| r.controller.order())
-            .max()
-            .unwrap_or(0);
         DerivingSink {
-            phi,
-            g,
-            x: plan
-                .replays
-                .iter()
-                .map(|r| vec![0.0; r.controller.order()])
-                .collect(),
-            next: vec![0.0; order],
-            v: vec![[0.0; 4]; plan.replays.len()],
-            ring: vec![vec![0.0; n]; 5],
+            kernels: Kernels::new(&plan.ops),
+            replays: plan.replays.iter().map(ReplayRun::new).collect(),
+            ring: vec![0.0; 5 * n],
             seen: 0,
             emitted: 0,
-            pending: vec![0.0; plan.outputs * OUT_BLOCK],
+            pending: vec![0.0; plan.outputs * PENDING_STRIDE],
             fill: 0,
-            block: Vec::new(),
+            block: Vec::with_capacity(plan.outputs * OUT_BLOCK),
             plan,
             inner,
         }
@@ -363,80 +454,45 @@ impl<'a> DerivingSink<'a> {
         }
         self.fill = 0;
         let k0 = self.emitted - b as u64;
-        if b == OUT_BLOCK {
-            return self
-                .inner
-                .accept_block(k0, self.plan.rate_hz, b, &self.pending);
-        }
         self.block.clear();
         for c in 0..nout {
             self.block
-                .extend_from_slice(&self.pending[c * OUT_BLOCK..c * OUT_BLOCK + b]);
+                .extend_from_slice(&self.pending[c * PENDING_STRIDE..c * PENDING_STRIDE + b]);
         }
         self.inner
             .accept_block(k0, self.plan.rate_hz, b, &self.block)
     }
 
-    /// Advance replay `r` by one sample: `x <- phi x + sum_j g_j v_j` (the cubic hold).
-    fn advance(&mut self, r: usize) {
-        let x = &mut self.x[r];
-        let k = x.len();
-        let (phi, g, v) = (&self.phi[r], &self.g[r], &self.v[r]);
-        let next = &mut self.next[..k];
-        for (i, out) in next.iter_mut().enumerate() {
-            let row = &phi[i * k..(i + 1) * k];
-            let mut acc = 0.0;
-            for (p, xj) in row.iter().zip(x.iter()) {
-                acc += p * xj;
-            }
-            for (gj, vj) in g.iter().zip(v.iter()) {
-                acc += vj * gj[i];
-            }
-            *out = acc;
-        }
-        x.copy_from_slice(next);
-    }
-
     fn step(&mut self, y: &[f64]) -> Result<(), SimulationError> {
         let n = self.seen as usize;
-        for (c, op) in self.plan.ops.iter().enumerate() {
-            match op {
-                Op::Input(i) => self.ring[n % 5][c] = y[*i],
-                Op::Scaled(i, f) => self.ring[n % 5][c] = y[*i] * f,
-                _ => {}
-            }
+        let nch = self.plan.channels.len();
+        let row = (n % 5) * nch;
+        let ring = &mut self.ring[row..row + nch];
+        for &(c, i) in &self.kernels.input {
+            ring[c] = y[i];
+        }
+        for &(c, i, f) in &self.kernels.scaled {
+            ring[c] = y[i] * f;
         }
         // With sample n in, each replay reaches sample n - 1 (its cubic needs v[n]).
-        for r in 0..self.plan.replays.len() {
-            let v = &mut self.v[r];
-            v.rotate_left(1);
-            v[3] = y[self.plan.replays[r].input];
+        for rep in self.replays.iter_mut() {
+            rep.v = [rep.v[1], rep.v[2], rep.v[3], y[rep.input]];
             if n == 0 {
                 // The sample before the first: the first, held.
-                v[2] = v[3];
+                rep.v[2] = rep.v[3];
             }
             if n >= 2 {
-                self.advance(r);
+                rep.advance();
             }
         }
         if n >= 1 {
-            let slot = (n - 1) % 5;
-            for (c, op) in self.plan.ops.iter().enumerate() {
-                match op {
-                    Op::ReplayState(r, k) => self.ring[slot][c] = self.x[*r][*k],
-                    Op::ReplayOutput(r) => {
-                        let rep = &self.plan.replays[*r];
-                        let cx: f64 = rep
-                            .controller
-                            .c
-                            .iter()
-                            .zip(self.x[*r].iter())
-                            .map(|(a, b)| a * b)
-                            .sum();
-                        self.ring[slot][c] = cx + rep.controller.d * self.v[*r][2];
-                    }
-                    _ => {}
-                }
+            let row = ((n - 1) % 5) * nch;
+            let ring = &mut self.ring[row..row + nch];
+            for &(c, r, k) in &self.kernels.state {
+                ring[c] = self.replays[r].x[k];
+            }
+            for &(c, r) in &self.kernels.output {
+                ring[c] = self.replays[r].output();
             }
         }
         self.seen += 1;
@@ -446,21 +502,22 @@ impl<'a> DerivingSink<'a> {
         }
         let m = n - 2;
         let h = 1.0 / self.plan.rate_hz;
-        for (c, op) in self.plan.ops.iter().enumerate() {
-            if let Op::Velocity(src) = op {
-                let s: f64 = STENCIL
-                    .iter()
-                    .enumerate()
-                    .map(|(j, w)| w * self.ring[(m - 2 + j) % 5][*src])
-                    .sum();
-                self.ring[m % 5][c] = s / h;
-            }
+        let rows: [usize; 5] = std::array::from_fn(|j| ((m - 2 + j) % 5) * nch);
+        let at = (m % 5) * nch;
+        for &(c, src) in &self.kernels.velocity {
+            let s: f64 = STENCIL
+                .iter()
+                .zip(rows.iter())
+                .map(|(w, r)| w * self.ring[r + src])
+                .sum();
+            self.ring[at + c] = s / h;
         }
         if m < 2 + self.plan.discard {
             return Ok(());
         }
-        for (c, v) in self.ring[m % 5][..self.plan.outputs].iter().enumerate() {
-            self.pending[c * OUT_BLOCK + self.fill] = *v;
+        let fill = self.fill;
+        for (c, v) in self.ring[at..at + self.plan.outputs].iter().enumerate() {
+            self.pending[c * PENDING_STRIDE + fill] = *v;
         }
         self.fill += 1;
         self.emitted += 1;
@@ -479,8 +536,8 @@ impl SampleSink for DerivingSink<'_> {
     fn discontinuity(&mut self) -> Result<(), SimulationError> {
         self.finish()?;
         self.seen = 0;
-        for x in self.x.iter_mut() {
-            x.fill(0.0);
+        for rep in self.replays.iter_mut() {
+            rep.x.fill(0.0);
         }
         self.inner.discontinuity()
     }
