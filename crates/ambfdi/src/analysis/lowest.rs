@@ -141,7 +141,12 @@ pub fn lowest_modes(
     let n = s.n_dof;
     let map = DofMap { n_nodes: n / 4 };
     let sig = settings.shift;
-    let mut d = s.k_effective() + (&s.c + &s.g) * sig + &s.m * (sig * sig);
+    // D(sig) = K_eff + (C + G) sig + M sig^2, entry by entry as the sum of the three matrices
+    // would be formed (the same bits), without the dense temporaries.
+    let k_eff = s.k_effective();
+    let mut d = DMatrix::from_fn(n, n, |i, j| {
+        k_eff[(i, j)] + (s.c[(i, j)] + s.g[(i, j)]) * sig + s.m[(i, j)] * (sig * sig)
+    });
     let mut axes = Vec::new();
     for ax in &s.axes {
         let k = ax.controller.order();
@@ -179,7 +184,9 @@ pub fn lowest_modes(
         sigma: sig,
         d: lu,
         m: sparse(&s.m)?,
-        cg_sm: sparse(&(&s.c + &s.g + &s.m * sig))?,
+        cg_sm: sparse(&DMatrix::from_fn(n, n, |i, j| {
+            s.c[(i, j)] + s.g[(i, j)] + s.m[(i, j)] * sig
+        }))?,
         axes,
     };
     let ns = s.n_states();
