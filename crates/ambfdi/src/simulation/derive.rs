@@ -542,3 +542,44 @@ impl SampleSink for DerivingSink<'_> {
         self.inner.discontinuity()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A replay of order `k` with seeded coefficients and inputs.
+    fn replay(k: usize, seed: u64) -> ReplayRun {
+        let mut s = seed;
+        let mut r = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        ReplayRun {
+            input: 0,
+            phi: (0..k * k).map(|_| 0.3 * r()).collect(),
+            g: (0..4 * k).map(|_| r()).collect(),
+            c: (0..k).map(|_| r()).collect(),
+            d: r(),
+            x: (0..k).map(|_| r()).collect(),
+            next: vec![0.0; k],
+            v: [r(), r(), r(), r()],
+        }
+    }
+
+    /// The register form for orders 2-8 gives the bits of the general loop (same terms, same order).
+    #[test]
+    fn fixed_orders_give_the_bits_of_the_general_recurrence() {
+        for k in [2, 4, 6, 8] {
+            let (mut a, mut b) = (replay(k, k as u64), replay(k, k as u64));
+            for _ in 0..50 {
+                a.advance();
+                b.advance_any();
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.x), bits(&b.x), "order {k}");
+                assert_eq!(a.output().to_bits(), b.output().to_bits());
+            }
+        }
+    }
+}
