@@ -47,6 +47,36 @@ impl Default for RecordSettings {
     }
 }
 
+impl RecordSettings {
+    /// Samples per window, after checking the settings describe a record.
+    fn window_samples(&self) -> Result<u64, DiagnosisError> {
+        if !(self.window_s.is_finite() && self.window_s > 0.0 && self.windows >= 1) {
+            return Err(DiagnosisError::Settings(format!(
+                "a record needs windows >= 1 of positive length (got {} of {} s)",
+                self.windows, self.window_s
+            )));
+        }
+        Ok((self.window_s * self.rate_hz).round() as u64)
+    }
+
+    /// Simulate `lead` samples then the record's windows from a stationary start into `sink`.
+    fn run(
+        &self,
+        plan: &SimulationPlan,
+        lead: u64,
+        sink: &mut dyn crate::simulation::SampleSink,
+    ) -> Result<(), DiagnosisError> {
+        let n = self.window_samples()? * self.windows as u64;
+        let options = RunOptions {
+            seed: self.seed,
+            n_samples: lead + n,
+            stationary_start: true,
+        };
+        run(plan, options, sink, &mut |_| {})?;
+        Ok(())
+    }
+}
+
 /// Simulate a record of a (possibly faulty) rig and return its windowed correlations.
 ///
 /// # Errors
@@ -69,29 +99,14 @@ pub fn simulate_windows_with(
     s: &RecordSettings,
     signals: &[crate::excitation::TestSignal],
 ) -> Result<WindowValues, DiagnosisError> {
-    if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
-        return Err(DiagnosisError::Settings(format!(
-            "a record needs windows >= 1 of positive length (got {} of {} s)",
-            s.windows, s.window_s
-        )));
-    }
+    let window = s.window_samples()?;
     let cl = rig.closed_loop()?;
     let labels = channel_labels(correlations);
     let plan =
         SimulationPlan::with_injection(&cl, &rig.excitation, &labels, s.view, s.rate_hz, signals)?;
-    let window = (s.window_s * s.rate_hz).round() as u64;
     let pairs = channel_pairs(&labels, correlations)?;
     let mut acc = WindowedCorrelation::new(labels, pairs, window)?;
-    run(
-        &plan,
-        RunOptions {
-            seed: s.seed,
-            n_samples: window * s.windows as u64,
-            stationary_start: true,
-        },
-        &mut acc,
-        &mut |_| {},
-    )?;
+    s.run(&plan, 0, &mut acc)?;
     Ok(WindowValues {
         correlations: correlations.to_vec(),
         rows: acc.windows.iter().map(|w| w.values.clone()).collect(),
@@ -109,12 +124,7 @@ pub fn simulate_evidence(
     rig: &Rig,
     s: &RecordSettings,
 ) -> Result<Evidence, DiagnosisError> {
-    if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
-        return Err(DiagnosisError::Settings(format!(
-            "a record needs windows >= 1 of positive length (got {} of {} s)",
-            s.windows, s.window_s
-        )));
-    }
+    s.window_samples()?;
     let cl = rig.closed_loop()?;
     let signals = detector
         .active
@@ -142,17 +152,7 @@ pub fn simulate_evidence(
         s.rate_hz,
         &signals,
     )?;
-    let window = (s.window_s * s.rate_hz).round() as u64;
-    run(
-        &plan,
-        RunOptions {
-            seed: s.seed,
-            n_samples: window * s.windows as u64,
-            stationary_start: true,
-        },
-        &mut sink,
-        &mut |_| {},
-    )?;
+    s.run(&plan, 0, &mut sink)?;
     Ok(sink.finish())
 }
 
@@ -169,12 +169,7 @@ pub fn simulate_windows_derived(
     s: &RecordSettings,
     signals: &[crate::excitation::TestSignal],
 ) -> Result<WindowValues, DiagnosisError> {
-    if !(s.window_s.is_finite() && s.window_s > 0.0 && s.windows >= 1) {
-        return Err(DiagnosisError::Settings(format!(
-            "a record needs windows >= 1 of positive length (got {} of {} s)",
-            s.windows, s.window_s
-        )));
-    }
+    let window = s.window_samples()?;
     let cl = rig.closed_loop()?;
     let labels = channel_labels(correlations);
     // The physical signals: every AMB axis's sensor output, and probes for the other DOFs read.
@@ -193,7 +188,6 @@ pub fn simulate_windows_derived(
         }
     }
     let plan = Derivation::plan(&cl, &inputs, &labels, s.rate_hz)?;
-    let window = (s.window_s * s.rate_hz).round() as u64;
     let pairs = channel_pairs(&labels, correlations)?;
     let mut acc = WindowedCorrelation::new(labels, pairs, window)?;
     let lead = plan.discard() as u64 + 4;
@@ -207,16 +201,7 @@ pub fn simulate_windows_derived(
     )?;
     {
         let mut sink = DerivingSink::new(plan, &mut acc);
-        run(
-            &sim,
-            RunOptions {
-                seed: s.seed,
-                n_samples: lead + window * s.windows as u64,
-                stationary_start: true,
-            },
-            &mut sink,
-            &mut |_| {},
-        )?;
+        s.run(&sim, lead, &mut sink)?;
         sink.finish()?;
     }
     acc.finish();
