@@ -21,7 +21,8 @@ pub use cusum::{
 };
 pub use false_alarm::{FalseAlarms, HealthyDraw, false_alarms};
 pub use stream::{
-    AlarmReport, Chart, ClearReport, Monitor, MonitorEvent, MonitorSettings, WindowReport, charts,
+    AlarmReport, Chart, ClearReport, Monitor, MonitorEvent, MonitorSettings, MonitorState,
+    Standing, WindowReport, charts,
 };
 pub use window::{WindowDone, WindowEvaluator, residual_shift, window_residuals};
 

@@ -147,10 +147,29 @@ pub fn charts(baseline: &Baseline, settings: &MonitorSettings) -> Vec<Chart> {
 }
 
 /// A standing alarm.
-#[derive(Debug, Clone)]
-struct Standing {
-    faults: Vec<DiagnosedFault>,
-    since: u64,
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Standing {
+    /// The faults it named.
+    pub faults: Vec<DiagnosedFault>,
+    /// The window that raised it.
+    pub since: u64,
+}
+
+/// The monitor's state at a window boundary, all a resumed monitor needs to go on exactly as
+/// the first would have (method.md section 14.2): the next window and its first sample, the
+/// charts' sums, the windows pooled for an alarm's diagnosis and the standing alarm.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MonitorState {
+    /// The next window's index.
+    pub window: u64,
+    /// Its first sample (of the stream).
+    pub first_sample: u64,
+    /// The charts.
+    pub charts: Vec<Chart>,
+    /// The evidence of the last usable windows (at most `pool_windows`).
+    pub recent: Vec<Evidence>,
+    /// The standing alarm.
+    pub standing: Option<Standing>,
 }
 
 /// The monitor of one machine. Feed it samples of [`Monitor::labels`] (a [`SampleSink`]); each
@@ -213,6 +232,51 @@ impl<'a> Monitor<'a> {
     /// The charts (their thresholds and current sums).
     pub fn charts(&self) -> &[Chart] {
         &self.charts
+    }
+
+    /// Samples still to come before the current window closes (feed at most this many to stop
+    /// at a boundary).
+    pub fn to_boundary(&self) -> u64 {
+        self.evaluator.to_boundary()
+    }
+
+    /// The state at a window boundary; `None` inside a window.
+    pub fn state(&self) -> Option<MonitorState> {
+        let (window, first_sample) = self.evaluator.position()?;
+        Some(MonitorState {
+            window,
+            first_sample,
+            charts: self.charts.clone(),
+            recent: self.recent.iter().cloned().collect(),
+            standing: self.standing.clone(),
+        })
+    }
+
+    /// Go on from `state` (taken by [`Monitor::state`] of a monitor of the same detector and
+    /// settings): the next sample fed is the state's first sample.
+    ///
+    /// # Errors
+    /// [`MonitorError::Settings`] when the state's charts are not this monitor's (another
+    /// detector or false-alarm target), or this monitor is inside a window.
+    pub fn restore(&mut self, state: MonitorState) -> Result<(), MonitorError> {
+        let same =
+            state.charts.len() == self.charts.len()
+                && state.charts.iter().zip(&self.charts).all(|(a, b)| {
+                    a.name == b.name && a.cusum.k == b.cusum.k && a.cusum.h == b.cusum.h
+                });
+        if !same {
+            let names = |c: &[Chart]| c.iter().map(|x| x.name.clone()).collect::<Vec<_>>();
+            return Err(MonitorError::Settings(format!(
+                "the saved state's charts ({:?}) are not this monitor's ({:?}): another detector or false-alarm target",
+                names(&state.charts),
+                names(&self.charts)
+            )));
+        }
+        self.evaluator.resume_at(state.window, state.first_sample)?;
+        self.charts = state.charts;
+        self.recent = state.recent.into();
+        self.standing = state.standing;
+        Ok(())
     }
 
     /// The first error of a callback or a window's diagnosis, if any (the sink's own error

@@ -139,6 +139,35 @@ impl WindowEvaluator {
         self.settings
     }
 
+    /// Samples still to come before the current window closes.
+    pub fn to_boundary(&self) -> u64 {
+        self.window - self.in_window
+    }
+
+    /// At a window boundary (no sample of the next window seen yet): the next window's index
+    /// and its first sample; `None` inside a window.
+    pub fn position(&self) -> Option<(u64, u64)> {
+        (self.in_window == 0).then_some((self.index, self.next_sample))
+    }
+
+    /// Go on from a boundary: the next window is `index` and starts at sample `first_sample`
+    /// (a resumed stream, method.md section 14.2).
+    ///
+    /// # Errors
+    /// [`MonitorError::Settings`] inside a window.
+    pub fn resume_at(&mut self, index: u64, first_sample: u64) -> Result<(), MonitorError> {
+        if self.in_window != 0 {
+            return Err(MonitorError::Settings(format!(
+                "cannot resume at window {index}: {} samples of a window already seen",
+                self.in_window
+            )));
+        }
+        self.index = index;
+        self.next_sample = first_sample;
+        self.first_sample = first_sample;
+        Ok(())
+    }
+
     /// Breaks seen (each dropped the window it fell in).
     pub fn breaks(&self) -> u64 {
         self.breaks

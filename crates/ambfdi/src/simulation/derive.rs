@@ -243,6 +243,19 @@ impl Derivation {
     pub fn is_identity(&self) -> bool {
         self.ops.iter().all(|o| matches!(o, Op::Input(_)))
     }
+
+    /// When every output is an input times a factor (no replay, no velocity: nothing that
+    /// remembers past samples), per output its input's index and factor; `None` otherwise.
+    pub fn per_sample(&self) -> Option<Vec<(usize, f64)>> {
+        self.ops[..self.outputs]
+            .iter()
+            .map(|o| match o {
+                Op::Input(i) => Some((*i, 1.0)),
+                Op::Scaled(i, f) => Some((*i, *f)),
+                _ => None,
+            })
+            .collect()
+    }
 }
 
 /// Cubic-hold discretisation of a SISO system at step `h`: `x[k+1] = phi x[k] + sum_j g[j]
