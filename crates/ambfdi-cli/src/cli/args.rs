@@ -36,6 +36,9 @@ pub enum Command {
     Detect(DetectArgs),
     /// Watch a stream of samples: a decision per window, alarms with a calibrated false-alarm rate.
     Monitor(MonitorArgs),
+    /// Publish a record of one machine as sample blocks to NATS JetStream (needs the `nats`
+    /// feature).
+    Publish(PublishArgs),
     /// Learn the machine's healthy state from its own healthy records (baseline, thresholds).
     Commission(CommissionArgs),
     /// The paper's study (Tables 3-5) on the embedded rig, published values beside ours.
@@ -417,13 +420,32 @@ pub struct CampbellArgs {
 /// `ambfdi monitor`.
 #[derive(Debug, Args)]
 pub struct MonitorArgs {
-    /// The detector file written by `ambfdi train`.
-    #[arg(long, value_name = "D.json")]
-    pub detector: std::path::PathBuf,
+    /// The detector file written by `ambfdi train` (with --nats: of every machine).
+    #[arg(long, value_name = "D.json", required_unless_present = "fleet")]
+    pub detector: Option<std::path::PathBuf>,
     /// The stream: a CSV file (`t`, then the channels, as `simulate` writes them; or any columns
     /// with --map), or `-` for standard input; read as the samples arrive.
-    #[arg(long, value_name = "FILE|-")]
-    pub data: std::path::PathBuf,
+    #[arg(long, value_name = "FILE|-", required_unless_present = "nats")]
+    pub data: Option<std::path::PathBuf>,
+    /// Run as one instance of a fleet monitor on this NATS JetStream server (`nats://host:4222`)
+    /// until interrupted, instead of reading --data (needs the `nats` feature).
+    #[arg(long, value_name = "URL", conflicts_with_all = ["data", "map", "follow", "view", "window"])]
+    pub nats: Option<String>,
+    /// With --nats: the subject prefix (`P.<machine>.samples` in, `.windows`, `.alarms` out).
+    #[arg(long, value_name = "P", default_value = "ambfdi", requires = "nats")]
+    pub prefix: String,
+    /// With --nats: the fleet file (machine -> detector and map; a default detector).
+    #[arg(
+        long,
+        value_name = "FLEET.toml",
+        requires = "nats",
+        conflicts_with = "detector"
+    )]
+    pub fleet: Option<std::path::PathBuf>,
+    /// With --nats: the lease time to live (s): a dead instance's machines are taken over after
+    /// this long (set by the first instance of a prefix).
+    #[arg(long, value_name = "S", default_value_t = 10.0, requires = "nats")]
+    pub lease_ttl: f64,
     /// A channel map (TOML): which column is which physical signal, in which unit; the stream is
     /// then in the sensor view and the detector's signals are derived from it (a keyphasor or
     /// speed column is not read: the map's fixed speed, else the detector rig's).
@@ -449,4 +471,31 @@ pub struct MonitorArgs {
     /// One JSON object per line (windows, alarms, clears) instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `ambfdi publish`.
+#[derive(Debug, Args)]
+pub struct PublishArgs {
+    /// The NATS server (`nats://host:4222`).
+    #[arg(long, value_name = "URL")]
+    pub nats: String,
+    /// The subject prefix: blocks go to `P.<machine>.samples`.
+    #[arg(long, value_name = "P", default_value = "ambfdi")]
+    pub prefix: String,
+    /// The machine's name (letters, digits, `_`, `-`).
+    #[arg(long, value_name = "M")]
+    pub machine: String,
+    /// The record (CSV, .mat, HDF5, Parquet with that feature).
+    #[arg(long, value_name = "FILE")]
+    pub data: std::path::PathBuf,
+    /// A channel map (TOML) of the record: where its time is (the blocks carry the file's
+    /// column names; the monitor's fleet file gives the machine its map).
+    #[arg(long, value_name = "M.toml")]
+    pub map: Option<std::path::PathBuf>,
+    /// Publish at the record's own pace, as a live machine would.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Rows per block.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub rows_per_block: usize,
 }

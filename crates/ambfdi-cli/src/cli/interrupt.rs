@@ -7,6 +7,16 @@
 //! ([`ambfdi::record::remove_pending`]). SIGKILL cannot be caught: the temporary it leaves
 //! (`.NAME.PID-N.partial`) is removed by the next write of the same output.
 
+/// What a long-running command does on the first signal instead of ending (a fleet instance
+/// releases its leases and returns); a second signal ends the process as usual.
+static ON_FIRST: std::sync::OnceLock<Box<dyn Fn() + Send + Sync>> = std::sync::OnceLock::new();
+
+/// Handle the first SIGINT / SIGTERM / SIGHUP with `f` (once per process).
+#[cfg_attr(not(feature = "nats"), allow(dead_code))]
+pub fn on_first_signal(f: Box<dyn Fn() + Send + Sync>) {
+    let _ = ON_FIRST.set(f);
+}
+
 /// Start the thread that waits for the signals (once, before any other thread starts).
 #[cfg(unix)]
 pub fn install() {
@@ -37,10 +47,16 @@ pub fn install() {}
 
 #[cfg(unix)]
 fn wait_for(set: libc::sigset_t) {
+    let mut first = true;
     loop {
         let mut sig: libc::c_int = 0;
         // SAFETY: `set` is a valid signal set; `sig` a valid out-pointer.
         if unsafe { libc::sigwait(&set, &mut sig) } != 0 {
+            continue;
+        }
+        if let (true, Some(f)) = (first, ON_FIRST.get()) {
+            first = false;
+            f();
             continue;
         }
         ambfdi::record::remove_pending();

@@ -4,6 +4,8 @@ mod args;
 mod bench;
 mod commission;
 mod detector;
+#[cfg(feature = "nats")]
+mod fleet;
 mod guard;
 mod interrupt;
 mod model;
@@ -106,11 +108,31 @@ pub fn run() -> Result<u8> {
         Command::Equations(a) => done(detector::equations_cmd(a)),
         Command::Detect(a) => detector::detect_cmd(a),
         Command::Monitor(a) => done(monitor::monitor_cmd(a)),
+        Command::Publish(a) => done(publish_cmd(a)),
         Command::Commission(a) => done(commission::commission_cmd(a)),
         Command::Reproduce(a) => done(study::reproduce_cmd(a)),
         Command::Bench(a) => done(bench::bench_cmd(a)),
         Command::Report(a) => done(report::report_cmd(a)),
     }
+}
+
+/// `publish`: the `nats` feature's, or an error saying it is off.
+fn publish_cmd(a: args::PublishArgs) -> Result<()> {
+    #[cfg(feature = "nats")]
+    return fleet::publish_cmd(a);
+    #[cfg(not(feature = "nats"))]
+    {
+        let _ = a;
+        Err(no_nats())
+    }
+}
+
+/// The error of a NATS option in a build without the `nats` feature.
+#[cfg(not(feature = "nats"))]
+pub(crate) fn no_nats() -> anyhow::Error {
+    anyhow::anyhow!(
+        "this ambfdi was built without NATS support: build it with `cargo build --release -p ambfdi-cli --features nats`"
+    )
 }
 
 #[cfg(test)]

@@ -23,15 +23,24 @@ pub fn monitor_cmd(a: MonitorArgs) -> Result<()> {
             a.false_alarm_hours
         );
     }
-    let detector = load_detector(&a.detector)?;
+    if a.nats.is_some() {
+        #[cfg(feature = "nats")]
+        return super::fleet::monitor_nats(a);
+        #[cfg(not(feature = "nats"))]
+        return Err(super::no_nats());
+    }
+    let (Some(detector), Some(data)) = (&a.detector, &a.data) else {
+        bail!("--detector and --data are needed (or --nats URL)");
+    };
+    let detector = load_detector(detector)?;
     let window_s = window_option(a.window)?.unwrap_or(detector.calibration.window_s);
-    let name = a.data.display().to_string();
+    let name = data.display().to_string();
     let follow = a.follow.then_some(Duration::from_millis(100));
-    let reader: Box<dyn BufRead> = if a.data.as_os_str() == "-" {
+    let reader: Box<dyn BufRead> = if data.as_os_str() == "-" {
         Box::new(BufReader::new(std::io::stdin()))
     } else {
-        let f = std::fs::File::open(&a.data)
-            .with_context(|| format!("cannot read {}", a.data.display()))?;
+        let f =
+            std::fs::File::open(data).with_context(|| format!("cannot read {}", data.display()))?;
         Box::new(BufReader::new(f))
     };
     let mut stream = CsvStream::new(&name, reader, follow)?;
