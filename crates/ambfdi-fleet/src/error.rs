@@ -48,7 +48,7 @@ pub enum FleetError {
         /// The machine.
         machine: String,
         /// The monitor's error.
-        source: MonitorError,
+        source: Box<MonitorError>,
     },
     /// The NATS server: connecting, a stream, a bucket, a publish.
     #[error("NATS: {what}: {message}")]

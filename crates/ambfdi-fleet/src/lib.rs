@@ -1,4 +1,4 @@
-//! A fleet of [`ambfdi`] monitors on NATS JetStream (method.md section 14.5): machines publish
+//! A fleet of [`ambfdi`] monitors on NATS JetStream (method.md section 14.1): machines publish
 //! their samples as compact binary blocks, N interchangeable instances share the machines by
 //! leases, and every window's result and every alarm is published exactly once.
 //!

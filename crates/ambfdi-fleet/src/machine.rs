@@ -64,7 +64,7 @@ impl Baselines {
         )
         .map_err(|e| FleetError::Monitor {
             machine: format!("(baseline of {})", key.0),
-            source: e,
+            source: Box::new(e),
         })?;
         let b = Arc::new(b);
         self.done.insert(key, b.clone());
@@ -195,7 +195,7 @@ impl MachineMonitor {
                 s.first_sample = at;
                 r.monitor.restore(s).map_err(|e| FleetError::Monitor {
                     machine: machine.clone(),
-                    source: e,
+                    source: Box::new(e),
                 })?;
             }
             r.next_sample = at;
@@ -222,7 +222,10 @@ impl MachineMonitor {
             .accept_block(r.next_sample, r.rate, n, &r.buf)
             .map_err(|e| monitor_error(&machine, &mut r.monitor, e))?;
         if let Some(e) = r.monitor.take_error() {
-            return Err(FleetError::Monitor { machine, source: e });
+            return Err(FleetError::Monitor {
+                machine,
+                source: Box::new(e),
+            });
         }
         r.next_sample += n as u64;
         let boundary = r
@@ -280,9 +283,9 @@ impl MachineMonitor {
             Ok(())
         });
         let machine = self.machine.clone();
-        let mon_err = |e| FleetError::Monitor {
+        let mon_err = |e: ambfdi::monitor::MonitorError| FleetError::Monitor {
             machine: machine.clone(),
-            source: e,
+            source: Box::new(e),
         };
         let mut monitor = Monitor::new(
             d,
@@ -343,7 +346,7 @@ fn monitor_error(
 ) -> FleetError {
     FleetError::Monitor {
         machine: machine.to_string(),
-        source: m.take_error().unwrap_or(e.into()),
+        source: Box::new(m.take_error().unwrap_or(e.into())),
     }
 }
 

@@ -1,6 +1,6 @@
 //! The publisher: a record of one machine as sample blocks on `<prefix>.<machine>.samples`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use ambfdi::record::{
@@ -122,7 +122,7 @@ pub async fn publish_record(
 
 /// Read the record and send its blocks (on a thread: the record readers are blocking).
 fn read_blocks(
-    path: &PathBuf,
+    path: &Path,
     map: Option<&ChannelMap>,
     rows: usize,
     tx: mpsc::Sender<Result<SampleBlock, FleetError>>,

@@ -156,7 +156,7 @@ pub struct Standing {
 }
 
 /// The monitor's state at a window boundary, all a resumed monitor needs to go on exactly as
-/// the first would have (method.md section 14.2): the next window and its first sample, the
+/// the first would have (method.md section 14.1): the next window and its first sample, the
 /// charts' sums, the windows pooled for an alarm's diagnosis and the standing alarm.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MonitorState {

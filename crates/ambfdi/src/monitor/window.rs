@@ -151,7 +151,7 @@ impl WindowEvaluator {
     }
 
     /// Go on from a boundary: the next window is `index` and starts at sample `first_sample`
-    /// (a resumed stream, method.md section 14.2).
+    /// (a resumed stream, method.md section 14.1).
     ///
     /// # Errors
     /// [`MonitorError::Settings`] inside a window.
