@@ -54,7 +54,7 @@ fn instance(bin: &str, url: &str, det: &str) -> (Killed, Arc<Mutex<Vec<String>>>
             "--detector",
             det,
         ])
-        .args(["--lease-ttl", "2"])
+        .args(["--lease-ttl", "3"])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()

@@ -16,7 +16,8 @@ use ambfdi::monitor::MonitorSettings;
 use ambfdi::simulation::{RunOptions, SimulationPlan, VecSink, View, run};
 use ambfdi_fleet::block::SampleBlock;
 use ambfdi_fleet::config::{FleetConfig, MachineSetup};
-use ambfdi_fleet::instance::{InstanceSettings, Shutdown, run_instance};
+use ambfdi_fleet::instance::{InstanceSettings, Shutdown, run_instance_with};
+use ambfdi_fleet::machine::Baselines;
 use ambfdi_fleet::names::Names;
 use ambfdi_fleet::server::{connect, ensure_samples_stream, publish_once};
 
@@ -97,6 +98,8 @@ fn bench(url: &str, machines: usize) -> Result<()> {
         machines: BTreeMap::new(),
         false_alarm_hours: 1000.0,
     };
+    let mut baselines = Baselines::default();
+    baselines.prepare(&config)?;
     let window_samples = (config
         .default
         .as_ref()
@@ -120,8 +123,9 @@ fn bench(url: &str, machines: usize) -> Result<()> {
             }
             Ok::<_, Box<dyn std::error::Error>>(())
         })?;
+        eprintln!("published {machines} machines under {prefix}");
         let all = windows_per_machine * machines as u64;
-        let (secs, cpu) = run_fleet(url, &names, &config, instances, all)?;
+        let (secs, cpu) = run_fleet(url, &names, &config, &baselines, instances, all)?;
         let samples = all as f64 * window_samples;
         println!(
             "{instances} instance(s), {machines} machines x {SECONDS} s at 10 kHz: {all} windows in {secs:.2} s: {:.1} windows/s, {:.2e} samples/s, {:.0} machines in real time (CPU {cpu:.1} s)",
@@ -139,6 +143,7 @@ fn run_fleet(
     url: &str,
     names: &Names,
     config: &FleetConfig,
+    baselines: &Baselines,
     instances: usize,
     all: u64,
 ) -> Result<(f64, f64)> {
@@ -147,12 +152,14 @@ fn run_fleet(
         .map(|i| {
             let (url, names, config, rx) =
                 (url.to_string(), names.clone(), config.clone(), rx.clone());
+            let baselines = baselines.clone();
             std::thread::spawn(move || {
                 let mut s = InstanceSettings::new(MonitorSettings::default());
                 s.id = format!("bench-{i}");
                 s.lease_ttl = Duration::from_secs(5);
                 s.poll = Duration::from_millis(200);
-                run_instance(&url, names, config, s, rx, Box::new(|_| {}))
+                let log = Box::new(move |m: String| eprintln!("instance {i}: {m}"));
+                run_instance_with(&url, names, config, baselines, s, rx, log)
             })
         })
         .collect();

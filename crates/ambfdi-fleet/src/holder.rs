@@ -6,7 +6,7 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use ambfdi::monitor::{MonitorEvent, MonitorState};
-use async_nats::jetstream::consumer::{DeliverPolicy, pull::OrderedConfig};
+use async_nats::jetstream::consumer::{AckPolicy, DeliverPolicy, pull};
 use futures_util::StreamExt;
 
 use crate::FleetError;
@@ -15,6 +15,11 @@ use crate::instance::Shared;
 use crate::lease::{Guarded, Lease};
 use crate::machine::{Checkpoint, MachineMonitor};
 use crate::server::{last_message, publish_once};
+
+/// Blocks asked of the server at a time.
+const BATCH_BLOCKS: usize = 32;
+/// Bytes asked of the server at a time (a few blocks of 1000 rows of 36 channels).
+const BATCH_BYTES: usize = 8 << 20;
 
 /// How a holding ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,6 +55,7 @@ pub(crate) async fn hold(
             message: "not in the fleet file".into(),
         })?;
     let baseline = shared.baselines.borrow_mut().get(&setup)?;
+    let cl = shared.baselines.borrow_mut().closed_loop(&setup)?;
     let state = checkpoint.as_ref().map(|c| c.state.clone());
     (shared.log)(format!(
         "{m}: taken, {}",
@@ -61,7 +67,8 @@ pub(crate) async fn hold(
             None => "from its first block".into(),
         }
     ));
-    let mut monitor = MachineMonitor::new(&m, setup, baseline, shared.settings.monitor, state);
+    let mut monitor = MachineMonitor::new(&m, setup, baseline, shared.settings.monitor, state)
+        .with_closed_loop(cl);
     // Windows already in the output (published by a holder that died before its checkpoint):
     // computed again, not published again.
     let published = match last_message(&shared.windows, &names.windows(&m)).await? {
@@ -76,16 +83,26 @@ pub(crate) async fn hold(
         },
         None => DeliverPolicy::All,
     };
+    // An ephemeral pull consumer without acknowledgements (the checkpoint is the position),
+    // fetching a few blocks at a time: a backlog of blocks pushed at once would exceed the
+    // server's pending limit for the connection (64 MB) and cut it as a slow consumer.
     let consumer = shared
         .samples
-        .create_consumer(OrderedConfig {
+        .create_consumer(pull::Config {
             filter_subject: names.samples(&m),
             deliver_policy,
+            ack_policy: AckPolicy::None,
+            inactive_threshold: Duration::from_secs(60),
             ..Default::default()
         })
         .await
         .map_err(|e| FleetError::nats(format!("consumer of {m}"), e))?;
     let mut messages = consumer
+        .stream()
+        .max_messages_per_batch(BATCH_BLOCKS)
+        .max_bytes_per_batch(BATCH_BYTES)
+        .heartbeat(Duration::from_secs(5))
+        .expires(Duration::from_secs(10))
         .messages()
         .await
         .map_err(|e| FleetError::nats(format!("messages of {m}"), e))?;
@@ -133,6 +150,8 @@ pub(crate) async fn hold(
                 continue;
             }
         };
+        // Let the instance's other machines (their lease renewals) run between blocks.
+        tokio::task::yield_now().await;
         let mut from = 0;
         while from < block.rows() {
             let step = monitor.feed(&block, from)?;

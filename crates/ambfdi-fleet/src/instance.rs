@@ -128,13 +128,32 @@ pub fn run_instance(
     shutdown: watch::Receiver<bool>,
     log: Box<dyn Fn(String)>,
 ) -> Result<Stats, FleetError> {
+    let baselines = Baselines::default();
+    run_instance_with(url, names, config, baselines, settings, shutdown, log)
+}
+
+/// [`run_instance`] with baselines already simulated (several instances in one process).
+///
+/// # Errors
+/// As [`run_instance`].
+pub fn run_instance_with(
+    url: &str,
+    names: Names,
+    config: FleetConfig,
+    mut baselines: Baselines,
+    settings: InstanceSettings,
+    shutdown: watch::Receiver<bool>,
+    log: Box<dyn Fn(String)>,
+) -> Result<Stats, FleetError> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(|e| FleetError::nats("runtime", e))?;
+    // Tasks left when the instance returns early are dropped with the set, inside the runtime
+    // (the client's subscribers unsubscribe on drop).
+    let _inside = rt.enter();
     let local = tokio::task::LocalSet::new();
     local.block_on(&rt, async move {
-        let mut baselines = Baselines::default();
         let started = Instant::now();
         baselines.prepare(&config)?;
         log(format!(

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::rc::Rc;
 use std::sync::Arc;
 
+use ambfdi::closed_loop::ClosedLoop;
 use ambfdi::diagnosis::{Detector, EvidenceSettings};
 use ambfdi::monitor::{
     Baseline, BaselineSettings, Monitor, MonitorEvent, MonitorSettings, MonitorState,
@@ -31,9 +32,10 @@ pub struct Checkpoint {
 }
 
 /// The healthy baselines of a fleet's detectors, simulated once per detector and view.
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 pub struct Baselines {
     done: BTreeMap<(String, bool), Arc<Baseline>>,
+    loops: BTreeMap<String, Arc<ClosedLoop>>,
 }
 
 impl Baselines {
@@ -71,6 +73,29 @@ impl Baselines {
         Ok(b)
     }
 
+    /// The closed loop of `setup`'s detector rig (built on first use: a machine's monitor is
+    /// then built without blocking the instance's other machines for long).
+    ///
+    /// # Errors
+    /// [`FleetError::Machine`] when the loop cannot be built.
+    pub fn closed_loop(&mut self, setup: &MachineSetup) -> Result<Arc<ClosedLoop>, FleetError> {
+        let key = setup.detector_path.display().to_string();
+        if let Some(c) = self.loops.get(&key) {
+            return Ok(c.clone());
+        }
+        let cl = setup
+            .detector
+            .rig
+            .closed_loop()
+            .map_err(|e| FleetError::Machine {
+                machine: format!("(detector {key})"),
+                message: e.to_string(),
+            })?;
+        let cl = Arc::new(cl);
+        self.loops.insert(key, cl.clone());
+        Ok(cl)
+    }
+
     /// Simulate every baseline a fleet file needs, before any machine is taken.
     ///
     /// # Errors
@@ -78,6 +103,7 @@ impl Baselines {
     pub fn prepare(&mut self, config: &FleetConfig) -> Result<(), FleetError> {
         for s in config.default.iter().chain(config.machines.values()) {
             self.get(s)?;
+            self.closed_loop(s)?;
         }
         Ok(())
     }
@@ -97,6 +123,7 @@ pub struct MachineMonitor {
     machine: String,
     setup: MachineSetup,
     baseline: Arc<Baseline>,
+    cl: Option<Arc<ClosedLoop>>,
     settings: MonitorSettings,
     restore: Option<MonitorState>,
     running: Option<Running>,
@@ -126,10 +153,17 @@ impl MachineMonitor {
             machine: machine.to_string(),
             setup,
             baseline,
+            cl: None,
             settings,
             restore: state,
             running: None,
         }
+    }
+
+    /// Use this closed loop of the detector's rig (else it is built at the first block).
+    pub fn with_closed_loop(mut self, cl: Arc<ClosedLoop>) -> Self {
+        self.cl = Some(cl);
+        self
     }
 
     /// The sample the monitor reads next (of the stream), once it has seen a block or a state.
@@ -260,7 +294,10 @@ impl MachineMonitor {
             .map_err(|m| self.err(format!("{m} (columns {labels:?})")))?;
         let d: &Detector = &self.setup.detector;
         let rate = block.rate_hz;
-        let cl = d.rig.closed_loop().map_err(|e| self.err(e.to_string()))?;
+        let cl = match &self.cl {
+            Some(c) => c.clone(),
+            None => Arc::new(d.rig.closed_loop().map_err(|e| self.err(e.to_string()))?),
+        };
         let inputs = layout.labels();
         let available: Vec<String> = d
             .record_channels()
