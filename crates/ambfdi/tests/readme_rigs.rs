@@ -1,7 +1,8 @@
 //! Every rig file the README shows builds, and its closed loop is stable: a ```toml block with a
 //! `[material]` table is a whole rig file; a block with `[[channel]]` entries is a channel map,
-//! which must parse; a smaller one (a controller table) is tried as the controller of the last
-//! `[[bearing]]` entry of the whole one before it.
+//! which must parse; a block with `[machine.` tables is a fleet file (loaded by ambfdi-fleet's
+//! `tests/readme_fleet.rs`); a smaller one (a controller table) is tried as the controller of the
+//! last `[[bearing]]` entry of the whole one before it.
 
 fn toml_blocks(text: &str) -> Vec<String> {
     let mut blocks = Vec::new();
@@ -63,6 +64,8 @@ fn the_readme_rigs_are_stable() {
         if b.contains("[material]") {
             check(b, &name);
             whole = Some(b.clone());
+        } else if b.contains("[machine.") {
+            // A fleet file: ambfdi-fleet's tests/readme_fleet.rs loads it.
         } else if b.contains("[[channel]]") {
             let map = ambfdi::record::ChannelMap::parse(b, &name)
                 .unwrap_or_else(|e| panic!("{name}: {e}\n{b}"));
