@@ -231,7 +231,8 @@ fn simulate(faults: &str, seconds: f64, seed: u64, inject: bool) -> Generated {
 
 /// Write a generated record with a logger's column names and units, and its channel map.
 fn write(g: &Generated, name: &str, log: &Logger) -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("ambfdi-physical-{}", std::process::id()));
+    // Cargo's scratch folder for integration tests (in `target/`): each run rewrites the same files.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("physical-records");
     std::fs::create_dir_all(&dir).unwrap();
     let up = |a: &ambfdi::bearing::AxisId| a.label()[..1].to_uppercase();
     let mut header = vec!["Time_s".to_string(), "KEYPHASOR".to_string()];

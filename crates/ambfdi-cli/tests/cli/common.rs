@@ -22,9 +22,43 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// A fresh scratch directory for one test.
-pub fn scratch(name: &str) -> PathBuf {
+/// A fresh scratch directory for one test, removed when the test ends (kept when it fails, for a
+/// look at what it wrote).
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A fresh scratch directory for one test (see [`Scratch`]).
+pub fn scratch(name: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("ambfdi-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    Scratch(dir)
+}
+
+/// A scratch directory for what a whole run of the tests shares (a detector trained once): in
+/// Cargo's scratch folder for integration tests (`target/tmp`), made afresh by each run and kept.
+pub fn shared(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-shared-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -193,7 +227,7 @@ fn train_once(
     extra: &[&str],
 ) -> &'static Trained {
     cell.get_or_init(|| {
-        let path = scratch(&format!("shared-{name}")).join("detector.json");
+        let path = shared(name).join("detector.json");
         let mut args = vec!["train"];
         args.extend_from_slice(extra);
         args.extend_from_slice(&["--out", path.to_str().unwrap()]);

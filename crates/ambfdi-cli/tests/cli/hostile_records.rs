@@ -18,7 +18,7 @@ const WINDOW: &str = "0.5";
 fn detector() -> &'static PathBuf {
     static P: OnceLock<PathBuf> = OnceLock::new();
     P.get_or_init(|| {
-        let dir = scratch("hostile-detector");
+        let dir = shared("hostile-detector");
         let p = dir.join("d.json");
         let o = run(&["train", "--samples", "10", "--out", p.to_str().unwrap()]);
         assert!(o.status.success(), "{}", stderr(&o));
@@ -30,7 +30,7 @@ fn detector() -> &'static PathBuf {
 fn healthy() -> &'static String {
     static T: OnceLock<String> = OnceLock::new();
     T.get_or_init(|| {
-        let dir = scratch("hostile-healthy");
+        let dir = shared("hostile-healthy");
         let p = dir.join("h.csv");
         let o = run(&["simulate", "--duration", "1", "--out", p.to_str().unwrap()]);
         assert!(o.status.success(), "{}", stderr(&o));

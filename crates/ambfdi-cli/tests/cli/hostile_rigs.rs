@@ -13,7 +13,7 @@ const RIG_CASES: usize = 120;
 
 /// A path for an output that must not be written (the run is refused), in a scratch folder.
 fn out(name: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("ambfdi-test-{}-unwritten", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("unwritten");
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name).to_string_lossy().into_owned()
 }

@@ -8,7 +8,7 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use crate::common::{assert_user_error, passive_detector, run, scratch, stderr};
+use crate::common::{assert_user_error, passive_detector, run, scratch, shared, stderr};
 use ambfdi::study::paper;
 use ambfdi_cli::plot;
 
@@ -85,7 +85,7 @@ fn study_figures() -> Vec<(&'static str, (u32, u32), Vec<&'static str>)> {
 fn study_report() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = scratch("study-report").join("out/report");
+        let dir = shared("study-report").join("out/report");
         let o = run(&["reproduce", "--report", dir.to_str().unwrap()]);
         assert!(
             o.status.success(),
@@ -368,7 +368,8 @@ fn a_report_of_a_record_diagnoses_it_and_shows_its_signals() {
 
 #[test]
 fn a_report_without_a_detector_trains_one() {
-    let out = scratch("plain-report").join("rep");
+    let dir = scratch("plain-report");
+    let out = dir.join("rep");
     let o = run(&["report", "--seed", "3", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = check_page(&out);
@@ -413,7 +414,8 @@ fn bad_input_fails_clearly_and_leaves_no_page() {
 
 #[test]
 fn a_failed_write_leaves_no_index_html() {
-    let out = scratch("report-fail").join("rep");
+    let dir = scratch("report-fail");
+    let out = dir.join("rep");
     std::fs::create_dir_all(out.join("campbell.svg")).unwrap();
     std::fs::write(out.join("index.html"), "old").unwrap();
     let o = run(&[
