@@ -293,7 +293,7 @@ fn bench_modes(b: &mut Bench, rig: &Rig) -> Result<()> {
             Ok(())
         })?;
         b.figure(
-            "  of which the dense eigen-decomposition (linalg::eigen)",
+            "  the dense eigen-decomposition of the unbalanced A alone (linalg::eigen)",
             t,
             "s",
             format!("{t:.2} s"),

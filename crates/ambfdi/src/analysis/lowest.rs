@@ -141,14 +141,16 @@ pub fn lowest_modes(
     let n = s.n_dof;
     let map = DofMap { n_nodes: n / 4 };
     let sig = settings.shift;
-    // D(sig) = K_eff + (C + G) sig + M sig^2, entry by entry as the sum of the three matrices
-    // would be formed (the same bits), without the dense temporaries.
-    let k_eff = s.k_effective();
-    let mut d = DMatrix::from_fn(n, n, |i, j| {
-        k_eff[(i, j)] + (s.c[(i, j)] + s.g[(i, j)]) * sig + s.m[(i, j)] * (sig * sig)
-    });
+    // D(sig) = K_eff + (C + G) sig + M sig^2 - the controllers' part at the AMB DOFs, entry by
+    // entry as the sums of the dense matrices would be formed (the same bits), straight into
+    // the sparse matrix: no dense n x n temporary. K_eff is K with each axis's feed-through
+    // subtracted on its diagonal entry (`LoopStructure::k_effective`).
+    let mut diag_k_eff: Vec<(usize, f64)> = Vec::new();
+    let mut diag_control: Vec<(usize, f64)> = Vec::new();
     let mut axes = Vec::new();
     for ax in &s.axes {
+        let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
+        diag_k_eff.push((ax.dof, s.k[(ax.dof, ax.dof)] - fb));
         let k = ax.controller.order();
         let shifted = &ax.controller.a - DMatrix::identity(k, k) * sig;
         let lu = shifted.clone().lu();
@@ -163,7 +165,7 @@ pub fn lowest_modes(
             -ax.controller.c.dot(&w)
         };
         let f = ax.force_per_command();
-        d[(ax.dof, ax.dof)] -= f * ax.params.sensor_gain * h;
+        diag_control.push((ax.dof, f * ax.params.sensor_gain * h));
         axes.push(AxisBlock {
             dof: ax.dof,
             offset: ax.state_offset,
@@ -174,7 +176,22 @@ pub fn lowest_modes(
             cc: ax.controller.c.clone(),
         });
     }
-    let ds = sparse(&d)?;
+    let on_diag = |list: &[(usize, f64)], i: usize, j: usize| {
+        if i == j {
+            list.iter().find(|(d, _)| *d == i).map(|(_, v)| *v)
+        } else {
+            None
+        }
+    };
+    let ds = SparseMatrix::from_fn(n, |i, j| {
+        let k_eff = on_diag(&diag_k_eff, i, j).unwrap_or(s.k[(i, j)]);
+        let v = k_eff + (s.c[(i, j)] + s.g[(i, j)]) * sig + s.m[(i, j)] * (sig * sig);
+        match on_diag(&diag_control, i, j) {
+            Some(c) => v - c,
+            None => v,
+        }
+    })
+    .map_err(|e| AnalysisError::Linalg(e.to_string()))?;
     let nonzeros = ds.nnz();
     let lu = ds
         .factor()
@@ -184,9 +201,8 @@ pub fn lowest_modes(
         sigma: sig,
         d: lu,
         m: sparse(&s.m)?,
-        cg_sm: sparse(&DMatrix::from_fn(n, n, |i, j| {
-            s.c[(i, j)] + s.g[(i, j)] + s.m[(i, j)] * sig
-        }))?,
+        cg_sm: SparseMatrix::from_fn(n, |i, j| s.c[(i, j)] + s.g[(i, j)] + s.m[(i, j)] * sig)
+            .map_err(|e| AnalysisError::Linalg(e.to_string()))?,
         axes,
     };
     let ns = s.n_states();

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::ClosedLoopError;
 use crate::bearing::{AmbAxisParams, AxisId, Bearing};
 use crate::linalg::StateSpace;
-use crate::rotor::{Direction, Rotor};
+use crate::rotor::{Direction, Rotor, RotorMatrices};
 
 /// One actuation axis of the closed loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -82,10 +82,14 @@ impl LoopStructure {
         }
         let map = rotor.dofs();
         let n = map.n_dof();
-        let mats = rotor.matrices();
-        let mut k = mats.k.clone();
-        let mut c = mats.c.clone();
-        let g = &mats.g_unit * speed;
+        // Owned, so that K and C are amended and G scaled in place (no copies of n x n).
+        let RotorMatrices {
+            m,
+            mut k,
+            mut c,
+            g_unit,
+        } = rotor.matrices();
+        let g = g_unit * speed;
         let mut amb_nodes = Vec::new();
         let mut axes_raw = Vec::new();
         for (i, b) in bearings.iter().enumerate() {
@@ -155,7 +159,7 @@ impl LoopStructure {
         Ok(LoopStructure {
             speed,
             n_dof: n,
-            m: mats.m,
+            m,
             c,
             k,
             g,

@@ -137,23 +137,35 @@ pub struct HealthyRecord {
     pub values: WindowValues,
 }
 
-/// Simulate healthy records: one per noise level at the rig's unbalance, and `random` more at 30 %
+/// One healthy record to simulate: the rig (at its speed), the noise level, the unbalance and the
+/// seed. Planned apart from the simulation so that records of several purposes (selection,
+/// calibration, every speed of the band) run in one parallel batch: each record's seed and
+/// settings are its own, so the batch gives the same values as one batch per purpose.
+#[derive(Debug, Clone)]
+pub struct HealthyJob {
+    /// The rig at the record's speed.
+    pub rig: Rig,
+    /// Noise level (%).
+    pub noise_percent: f64,
+    /// `nominal` or `random k`.
+    pub unbalance: String,
+    /// The unbalances simulated.
+    pub unbalances: Vec<Unbalance>,
+    /// Seed of the simulation.
+    pub seed: u64,
+}
+
+/// Plan healthy records: one per noise level at the rig's unbalance, and `random` more at 30 %
 /// noise with random unbalance in `unbalance_mass` (independent phases), all with seeds of
 /// `purpose`.
-///
-/// # Errors
-/// A failed simulation.
-#[allow(clippy::too_many_arguments)]
-pub fn healthy_records(
+pub fn healthy_jobs(
     rig: &Rig,
-    correlations: &[CorrRef],
     settings: &CalibrationSettings,
     noise_levels: &[f64],
     random: usize,
     unbalance_mass: [f64; 2],
     purpose: u64,
-    signals: &[TestSignal],
-) -> Result<Vec<HealthyRecord>, DiagnosisError> {
+) -> Vec<HealthyJob> {
     let mut jobs: Vec<(f64, String, Vec<Unbalance>)> = noise_levels
         .iter()
         .map(|p| (*p, "nominal".to_string(), rig.excitation.unbalances.clone()))
@@ -181,13 +193,33 @@ pub fn healthy_records(
             .collect();
         jobs.push((30.0, format!("random {}", k + 1), unb));
     }
-    jobs.par_iter()
+    jobs.into_iter()
         .enumerate()
-        .map(|(i, (noise, label, unb))| {
-            let mut r = rig.clone();
-            r.excitation.noise = r.excitation.noise.at_level(*noise);
-            r.excitation.unbalances = unb.clone();
-            let seed = record_seed(settings.seed, purpose, i);
+        .map(|(i, (noise_percent, unbalance, unbalances))| HealthyJob {
+            rig: rig.clone(),
+            noise_percent,
+            unbalance,
+            unbalances,
+            seed: record_seed(settings.seed, purpose, i),
+        })
+        .collect()
+}
+
+/// Simulate planned healthy records, in parallel, in the order of `jobs`.
+///
+/// # Errors
+/// A failed simulation.
+pub fn simulate_healthy(
+    jobs: &[HealthyJob],
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    signals: &[TestSignal],
+) -> Result<Vec<HealthyRecord>, DiagnosisError> {
+    jobs.par_iter()
+        .map(|job| {
+            let mut r = job.rig.clone();
+            r.excitation.noise = r.excitation.noise.at_level(job.noise_percent);
+            r.excitation.unbalances = job.unbalances.clone();
             let values = simulate_windows_derived(
                 &r,
                 correlations,
@@ -195,22 +227,91 @@ pub fn healthy_records(
                     rate_hz: settings.rate_hz,
                     window_s: settings.window_s,
                     windows: settings.windows,
-                    seed,
+                    seed: job.seed,
                     view: View::True,
                 },
                 signals,
             )?;
             Ok(HealthyRecord {
-                noise_percent: *noise,
-                unbalance: label.clone(),
-                seed,
+                noise_percent: job.noise_percent,
+                unbalance: job.unbalance.clone(),
+                seed: job.seed,
                 values,
             })
         })
         .collect()
 }
 
-/// Calibrate thresholds on healthy records.
+/// Simulate healthy records ([`healthy_jobs`], then [`simulate_healthy`]).
+///
+/// # Errors
+/// A failed simulation.
+#[allow(clippy::too_many_arguments)]
+pub fn healthy_records(
+    rig: &Rig,
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    noise_levels: &[f64],
+    random: usize,
+    unbalance_mass: [f64; 2],
+    purpose: u64,
+    signals: &[TestSignal],
+) -> Result<Vec<HealthyRecord>, DiagnosisError> {
+    let jobs = healthy_jobs(rig, settings, noise_levels, random, unbalance_mass, purpose);
+    simulate_healthy(&jobs, correlations, settings, signals)
+}
+
+/// The calibration's healthy records at the rig's speed (its noise levels and random
+/// unbalances).
+pub fn calibration_jobs(
+    rig: &Rig,
+    settings: &CalibrationSettings,
+    unbalance_mass: [f64; 2],
+) -> Vec<HealthyJob> {
+    healthy_jobs(
+        rig,
+        settings,
+        &settings.noise_percent,
+        settings.random_unbalance_records,
+        unbalance_mass,
+        0xCA11,
+    )
+}
+
+/// The band's healthy records, speed by speed (none at the rig's own speed, whose thresholds
+/// are the calibration's): 0, 30 and 60 % noise with the rig's unbalance and two at 30 % with
+/// random unbalance of `unbalance_mass` per disc.
+pub fn band_jobs(
+    rig: &Rig,
+    settings: &CalibrationSettings,
+    speeds: &[f64],
+    unbalance_mass: [f64; 2],
+) -> Vec<Vec<HealthyJob>> {
+    speeds
+        .iter()
+        .enumerate()
+        .map(|(k, &rpm)| {
+            if at_rig_speed(rig, rpm) {
+                return Vec::new();
+            }
+            let r = rig.with_speed(crate::rig::rpm_to_rad_s(rpm));
+            healthy_jobs(
+                &r,
+                settings,
+                &[0.0, 30.0, 60.0],
+                2,
+                unbalance_mass,
+                0xBA4D_0000 + k as u64,
+            )
+        })
+        .collect()
+}
+
+fn at_rig_speed(rig: &Rig, rpm: f64) -> bool {
+    (rpm - rig.speed_rpm()).abs() < 1e-6
+}
+
+/// Calibrate thresholds on healthy records ([`calibration_jobs`], simulated here).
 ///
 /// # Errors
 /// A failed simulation or evaluation.
@@ -223,18 +324,27 @@ pub fn calibrate(
     signals: &[TestSignal],
 ) -> Result<Calibration, DiagnosisError> {
     settings.validate()?;
-    let recs = healthy_records(
-        rig,
-        correlations,
-        settings,
-        &settings.noise_percent,
-        settings.random_unbalance_records,
-        unbalance_mass,
-        0xCA11,
-        signals,
-    )?;
+    let jobs = calibration_jobs(rig, settings, unbalance_mass);
+    let recs = simulate_healthy(&jobs, correlations, settings, signals)?;
+    calibrate_on(rig, networks, correlations, settings, &recs, signals)
+}
+
+/// Calibrate thresholds on the simulated records of [`calibration_jobs`]: each threshold
+/// `max(margin * max healthy MSD, floor)`.
+///
+/// # Errors
+/// A failed evaluation.
+pub fn calibrate_on(
+    rig: &Rig,
+    networks: &[TrainedNetwork],
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    recs: &[HealthyRecord],
+    signals: &[TestSignal],
+) -> Result<Calibration, DiagnosisError> {
+    settings.validate()?;
     let mut records = Vec::new();
-    for r in &recs {
+    for r in recs {
         let mut msd = BTreeMap::new();
         for n in networks {
             let m = network_msd(n, &r.values, 1.0).map_err(DiagnosisError::Data)?;
@@ -290,10 +400,9 @@ pub fn band_speeds(band: [f64; 2], points: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Thresholds across the speed band: at each of `speeds` (rpm), healthy records at 0, 30 and 60 %
-/// noise with the rig's unbalance and two at 30 % with random unbalance of `unbalance_mass` per
-/// disc at random phases; each threshold `max(margin * max healthy MSD, floor)`. At the rig's own
-/// speed the calibration's thresholds `base` stand.
+/// Thresholds across the speed band: at each of `speeds` (rpm), the healthy records of
+/// [`band_jobs`] (simulated here); each threshold `max(margin * max healthy MSD, floor)`. At the
+/// rig's own speed the calibration's thresholds `base` stand.
 ///
 /// # Errors
 /// A failed simulation or evaluation.
@@ -308,30 +417,41 @@ pub fn calibrate_band(
     signals: &[TestSignal],
     base: &Calibration,
 ) -> Result<Vec<super::detector::SpeedThresholds>, DiagnosisError> {
+    let jobs = band_jobs(rig, settings, speeds, unbalance_mass);
+    let flat: Vec<HealthyJob> = jobs.iter().flatten().cloned().collect();
+    let mut recs = simulate_healthy(&flat, correlations, settings, signals)?.into_iter();
+    let per_speed: Vec<Vec<HealthyRecord>> = jobs
+        .iter()
+        .map(|j| recs.by_ref().take(j.len()).collect())
+        .collect();
+    calibrate_band_on(rig, networks, settings, speeds, &per_speed, base)
+}
+
+/// Thresholds across the speed band on the simulated records of [`band_jobs`], speed by speed.
+///
+/// # Errors
+/// A failed evaluation.
+pub fn calibrate_band_on(
+    rig: &Rig,
+    networks: &[TrainedNetwork],
+    settings: &CalibrationSettings,
+    speeds: &[f64],
+    records: &[Vec<HealthyRecord>],
+    base: &Calibration,
+) -> Result<Vec<super::detector::SpeedThresholds>, DiagnosisError> {
     let mut out = Vec::new();
-    for (k, &rpm) in speeds.iter().enumerate() {
-        if (rpm - rig.speed_rpm()).abs() < 1e-6 {
+    for (&rpm, recs) in speeds.iter().zip(records) {
+        if at_rig_speed(rig, rpm) {
             out.push(super::detector::SpeedThresholds {
                 rpm,
                 thresholds: base.thresholds.clone(),
             });
             continue;
         }
-        let r = rig.with_speed(crate::rig::rpm_to_rad_s(rpm));
-        let recs = healthy_records(
-            &r,
-            correlations,
-            settings,
-            &[0.0, 30.0, 60.0],
-            2,
-            unbalance_mass,
-            0xBA4D_0000 + k as u64,
-            signals,
-        )?;
         let mut thresholds = BTreeMap::new();
         for n in networks {
             let mut worst: f64 = 0.0;
-            for rec in &recs {
+            for rec in recs {
                 let m = network_msd(n, &rec.values, 1.0).map_err(DiagnosisError::Data)?;
                 worst = worst.max(m.msd_percent);
             }

@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::DiagnosisError;
 use super::calibrate::{
-    CalibrationSettings, band_speeds, calibrate, calibrate_band, healthy_records,
+    CalibrationSettings, HealthyJob, HealthyRecord, band_jobs, band_speeds, calibrate_band_on,
+    calibrate_on, calibration_jobs, healthy_jobs, simulate_healthy,
 };
 use super::detector::{AxisNominal, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION, Detector};
 use super::msd::network_msd;
@@ -106,28 +107,52 @@ pub fn train_detector(
         &tick,
         &signals,
     )?;
-    // Several candidates per network (their own seeds); keep the one with the lowest worst-case
-    // MSD on simulated healthy windows (records distinct from the calibration's).
-    let mut candidates = Vec::new();
-    for c in 0..ts.candidates {
-        let mut s = ts.clone();
-        s.network.lm.seed = ts.network.lm.seed.wrapping_add(7919 * c as u64);
-        candidates.push(train_networks(&specs, &train, &validation, &s)?);
-    }
-    let selection = if ts.candidates > 1 {
-        healthy_records(
-            rig,
-            &corrs,
-            &settings.calibration,
-            &[30.0],
-            2,
-            ts.unbalance_mass,
-            0x5E1E,
-            &signals,
-        )?
+    // Every healthy record training simulates (the candidates' selection, the calibration, each
+    // speed of the band) is planned here and simulated in one parallel batch beside the networks'
+    // training: none depends on the networks, and each has its own seed and settings, so the
+    // values are those of one batch per purpose.
+    let cal = &settings.calibration;
+    let speeds = if cal.band_points >= 2 {
+        band_speeds(ts.speed_range(rig), cal.band_points)
     } else {
         Vec::new()
     };
+    let selection_jobs = if ts.candidates > 1 {
+        healthy_jobs(rig, cal, &[30.0], 2, ts.unbalance_mass, 0x5E1E)
+    } else {
+        Vec::new()
+    };
+    let calibration_jobs = calibration_jobs(rig, cal, ts.unbalance_mass);
+    let band_jobs = band_jobs(rig, cal, &speeds, [0.05e-3, 0.3e-3]);
+    let all_jobs: Vec<HealthyJob> = selection_jobs
+        .iter()
+        .chain(&calibration_jobs)
+        .chain(band_jobs.iter().flatten())
+        .cloned()
+        .collect();
+    cal.validate()?;
+    // Several candidates per network (their own seeds); keep the one with the lowest worst-case
+    // MSD on simulated healthy windows (records distinct from the calibration's).
+    let (candidates, healthy) = rayon::join(
+        || -> Result<Vec<_>, DiagnosisError> {
+            let mut candidates = Vec::new();
+            for c in 0..ts.candidates {
+                let mut s = ts.clone();
+                s.network.lm.seed = ts.network.lm.seed.wrapping_add(7919 * c as u64);
+                candidates.push(train_networks(&specs, &train, &validation, &s)?);
+            }
+            Ok(candidates)
+        },
+        || simulate_healthy(&all_jobs, &corrs, cal, &signals),
+    );
+    let (candidates, mut healthy) = (candidates?, healthy?.into_iter());
+    let selection: Vec<HealthyRecord> = healthy.by_ref().take(selection_jobs.len()).collect();
+    let calibration_records: Vec<HealthyRecord> =
+        healthy.by_ref().take(calibration_jobs.len()).collect();
+    let band_records: Vec<Vec<HealthyRecord>> = band_jobs
+        .iter()
+        .map(|j| healthy.by_ref().take(j.len()).collect())
+        .collect();
     let mut networks = Vec::new();
     for (i, spec) in specs.iter().enumerate() {
         let mut best: Option<(f64, usize)> = None;
@@ -149,27 +174,13 @@ pub fn train_detector(
         networks.push(n);
     }
     progress(Stage::Networks);
-    let mut calibration = calibrate(
-        rig,
-        &networks,
-        &corrs,
-        &settings.calibration,
-        ts.unbalance_mass,
-        &signals,
-    )?;
+    let mut calibration =
+        calibrate_on(rig, &networks, &corrs, cal, &calibration_records, &signals)?;
     // The band's corners: low-vibration speeds and antiresonances the random training set rarely
     // visits; no false alarm anywhere in the band at 0-60 % noise and 0.05-0.3 g per disc.
-    if settings.calibration.band_points >= 2 {
-        calibration.band = calibrate_band(
-            rig,
-            &networks,
-            &corrs,
-            &settings.calibration,
-            &band_speeds(ts.speed_range(rig), settings.calibration.band_points),
-            [0.05e-3, 0.3e-3],
-            &signals,
-            &calibration,
-        )?;
+    if cal.band_points >= 2 {
+        calibration.band =
+            calibrate_band_on(rig, &networks, cal, &speeds, &band_records, &calibration)?;
     }
     progress(Stage::Calibration);
     let mut signatures = Vec::new();

@@ -112,12 +112,21 @@ impl SparseMatrix {
                 cols: d.ncols(),
             });
         }
-        let n = d.nrows();
-        let entries: Vec<(usize, usize, f64)> = (0..n)
-            .flat_map(|j| (0..n).map(move |i| (i, j)))
-            .filter(|&(i, j)| d[(i, j)] != 0.0)
-            .map(|(i, j)| (i, j, d[(i, j)]))
-            .collect();
+        Self::from_fn(d.nrows(), |i, j| d[(i, j)])
+    }
+
+    /// The nonzeros of the `n x n` matrix whose entry `(i, j)` is `f(i, j)`, taken column by
+    /// column: a matrix given entry by entry (a sum of dense ones, say) without forming it.
+    pub fn from_fn(n: usize, f: impl Fn(usize, usize) -> f64) -> Result<Self, SparseError> {
+        let mut entries = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let v = f(i, j);
+                if v != 0.0 {
+                    entries.push((i, j, v));
+                }
+            }
+        }
         Self::from_triplets(n, &entries)
     }
 
