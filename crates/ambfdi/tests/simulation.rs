@@ -376,6 +376,31 @@ fn pipelined_gives_the_same_bits_and_stops_on_a_sink_error() {
             assert_eq!(u.to_bits(), v.to_bits());
         }
     }
+    // Over several batches of 8 blocks, with the modal input of each block formed on the noise
+    // thread always, never, every other block, or as `run_pipelined` chooses: the same bits.
+    let several = RunOptions {
+        n_samples: 29 * ambfdi::simulation::BLOCK as u64 + 5,
+        ..options
+    };
+    let mut a = VecSink::default();
+    run(&plan, several, &mut a, &mut |_| {}).unwrap();
+    let policies: [&(dyn Fn(usize, usize) -> bool + Sync); 4] = [
+        &|_, _| true,
+        &|_, _| false,
+        &|_, j| j % 2 == 0,
+        &|queued, _| queued > 0,
+    ];
+    for (p, on_noise_thread) in policies.into_iter().enumerate() {
+        let mut b = VecSink::default();
+        ambfdi::simulation::pipelined(&plan, several, &mut b, &mut |_| {}, on_noise_thread)
+            .unwrap();
+        assert_eq!(a.y.len(), b.y.len(), "policy {p}");
+        for (x, y) in a.y.iter().zip(b.y.iter()) {
+            for (u, v) in x.iter().zip(y.iter()) {
+                assert_eq!(u.to_bits(), v.to_bits(), "policy {p}");
+            }
+        }
+    }
     // A sink that fails early: an error, not a hang (the noise thread runs ahead and stops).
     let long = RunOptions {
         n_samples: 1000 * ambfdi::simulation::BLOCK as u64,

@@ -19,7 +19,7 @@ pub use discretise::{Discretisation, psd_factor};
 pub use modal::ModalBasis;
 pub use physical::{Physical, SiUnit};
 pub use plan::{NOISE_FACTOR_TOLERANCE, NOISE_RANK_CUTOFF, PlanInfo, SimulationPlan};
-pub use run::{FanOut, RunOptions, SampleSink, VecSink, run, run_pipelined};
+pub use run::{FanOut, RunOptions, SampleSink, VecSink, pipelined, run, run_pipelined};
 pub use stepper::{BLOCK, BlockStepper};
 pub use switch::run_switched;
 

@@ -147,11 +147,13 @@ pub fn run(
     Ok(())
 }
 
-/// As [`run`], with the random numbers and the modal input `G H` computed on a second thread
-/// while this one steps the loop and feeds the sink: the same numbers in the same order and the
-/// same products, so the same samples to the bit as [`run`], in about the time of the slower of
-/// the two halves. For one long simulation on a
-/// machine with a core to spare (many simulations at once are better run side by side).
+/// As [`run`], with the random numbers drawn on a second thread while this one steps the loop
+/// and feeds the sink; the modal input `G H` of each block is formed by whichever thread has time
+/// for it (the noise thread while the stepper has work queued, else the stepper), the same
+/// product either way: the same numbers in the same order and the same products, so the same
+/// samples to the bit as [`run`], in about half the time of the two halves together. For one long
+/// simulation on a machine with a core to spare (many simulations at once are better run side by
+/// side).
 ///
 /// # Errors
 /// As [`run`].
@@ -161,19 +163,46 @@ pub fn run_pipelined(
     sink: &mut dyn SampleSink,
     progress: &mut dyn FnMut(u64),
 ) -> Result<(), SimulationError> {
+    pipelined(plan, options, sink, progress, &|queued, _| queued > 0)
+}
+
+/// [`run_pipelined`] with the choice of where block `j` of a batch has its modal input formed
+/// given to `on_noise_thread(batches queued, j)`: any choice gives the same bits (a hook for
+/// `tests/simulation.rs`, which tries several).
+#[doc(hidden)]
+pub fn pipelined(
+    plan: &SimulationPlan,
+    options: RunOptions,
+    sink: &mut dyn SampleSink,
+    progress: &mut dyn FnMut(u64),
+    on_noise_thread: &(dyn Fn(usize, usize) -> bool + Sync),
+) -> Result<(), SimulationError> {
     check(options)?;
     /// Blocks per message (a few milliseconds of work, so that the hand-over, which can wait for
     /// the scheduler on a busy machine, is rare) and messages in flight.
     const BATCH: usize = 8;
     const DEPTH: usize = 4;
-    let mut noise = Noise::new(plan, options);
-    let n_in = noise.n_in;
-    let u_len = plan.stepper.input_len();
-    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(DEPTH);
-    let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Vec<f64>>();
-    for _ in 0..DEPTH + 1 {
-        let _ = empty_tx.send(vec![0.0; u_len * BATCH]);
+    /// The normals of `BATCH` blocks and their modal inputs, those formed marked `done`.
+    struct Batch {
+        eta: Vec<f64>,
+        u: Vec<f64>,
+        done: [bool; BATCH],
     }
+    let mut noise = Noise::new(plan, options);
+    let start = noise.start();
+    let e_len = noise.n_in * BLOCK;
+    let u_len = plan.stepper.input_len();
+    let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<Batch>(DEPTH);
+    let (empty_tx, empty_rx) = std::sync::mpsc::channel::<Batch>();
+    for _ in 0..DEPTH + 1 {
+        let _ = empty_tx.send(Batch {
+            eta: vec![0.0; e_len * BATCH],
+            u: vec![0.0; u_len * BATCH],
+            done: [false; BATCH],
+        });
+    }
+    // Batches sent and not yet taken by the stepper.
+    let queued = std::sync::atomic::AtomicUsize::new(0);
     let blocks = |k0: u64| {
         (0..BATCH)
             .map(move |j| k0 + (j * BLOCK) as u64)
@@ -181,21 +210,28 @@ pub fn run_pipelined(
             .map(move |k| (k, (options.n_samples - k).min(BLOCK as u64) as usize))
     };
     std::thread::scope(|scope| {
-        // The noise thread: the normals and the modal input U = G H of every block.
+        let queued = &queued;
+        // The noise thread: the normals of every block, and the modal input of those blocks
+        // drawn while the stepper has a batch waiting (it is then the slower half).
         scope.spawn(move || {
-            let _ = full_tx.send(noise.start());
-            let mut eta = vec![0.0; n_in * BLOCK];
             let mut k0 = 0u64;
             while k0 < options.n_samples {
-                let Ok(mut u) = empty_rx.recv() else {
+                let Ok(mut batch) = empty_rx.recv() else {
                     return;
                 };
                 for (j, (k, b)) in blocks(k0).enumerate() {
-                    noise.block(k, b, &mut eta);
-                    plan.stepper
-                        .input(b, &eta, &mut u[j * u_len..(j + 1) * u_len]);
+                    let eta = &mut batch.eta[j * e_len..(j + 1) * e_len];
+                    noise.block(k, b, eta);
+                    let here =
+                        on_noise_thread(queued.load(std::sync::atomic::Ordering::Relaxed), j);
+                    if here {
+                        plan.stepper
+                            .input(b, eta, &mut batch.u[j * u_len..(j + 1) * u_len]);
+                    }
+                    batch.done[j] = here;
                 }
-                if full_tx.send(u).is_err() {
+                queued.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if full_tx.send(batch).is_err() {
                     return;
                 }
                 k0 += (BATCH * BLOCK) as u64;
@@ -206,18 +242,21 @@ pub fn run_pipelined(
         let (full_rx, empty_tx) = (full_rx, empty_tx);
         let mut stepper = plan.stepper.clone();
         let lost = || SimulationError::Settings("the noise thread stopped".into());
-        let start = full_rx.recv().map_err(|_| lost())?;
         start_state(plan, options, &mut stepper, &start);
         let mut out = Outputs::new(plan);
         let mut k0 = 0u64;
         while k0 < options.n_samples {
-            let u = full_rx.recv().map_err(|_| lost())?;
+            let mut batch = full_rx.recv().map_err(|_| lost())?;
+            queued.fetch_sub(1, std::sync::atomic::Ordering::Relaxed);
             for (j, (k, b)) in blocks(k0).enumerate() {
-                let uj = &u[j * u_len..(j + 1) * u_len];
+                let uj = &mut batch.u[j * u_len..(j + 1) * u_len];
+                if !batch.done[j] {
+                    stepper.input(b, &batch.eta[j * e_len..(j + 1) * e_len], uj);
+                }
                 out.block(plan, k, b, sink, |y| stepper.advance(b, uj, y))?;
                 progress(k + b as u64);
             }
-            let _ = empty_tx.send(u);
+            let _ = empty_tx.send(batch);
             k0 += (BATCH * BLOCK) as u64;
         }
         Ok(())
