@@ -7,27 +7,17 @@ use std::path::Path;
 use ambfdi::diagnosis::train_detector;
 use ambfdi_fleet::config::FleetConfig;
 
+#[path = "../../ambfdi/tests/support/readme_blocks.rs"]
+mod readme_blocks;
+
 /// The ```toml blocks of the README that contain `needle`.
 fn blocks(needle: &str) -> Vec<String> {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
         .expect("the README");
-    let mut out = Vec::new();
-    let mut current: Option<String> = None;
-    for line in readme.lines() {
-        match current.as_mut() {
-            None if line.trim_start().starts_with("```toml") => current = Some(String::new()),
-            None => {}
-            Some(b) if line.trim_start().starts_with("```") => {
-                out.push(std::mem::take(b));
-                current = None;
-            }
-            Some(b) => {
-                b.push_str(line);
-                b.push('\n');
-            }
-        }
-    }
-    out.into_iter().filter(|b| b.contains(needle)).collect()
+    readme_blocks::toml_blocks(&readme)
+        .into_iter()
+        .filter(|b| b.contains(needle))
+        .collect()
 }
 
 #[test]

@@ -4,25 +4,9 @@
 //! `tests/readme_fleet.rs`); a smaller one (a controller table) is tried as the controller of the
 //! last `[[bearing]]` entry of the whole one before it.
 
-fn toml_blocks(text: &str) -> Vec<String> {
-    let mut blocks = Vec::new();
-    let mut current: Option<String> = None;
-    for line in text.lines() {
-        match current.as_mut() {
-            None if line.trim_start().starts_with("```toml") => current = Some(String::new()),
-            None => {}
-            Some(b) if line.trim_start().starts_with("```") => {
-                blocks.push(std::mem::take(b));
-                current = None;
-            }
-            Some(b) => {
-                b.push_str(line);
-                b.push('\n');
-            }
-        }
-    }
-    blocks
-}
+#[path = "support/readme_blocks.rs"]
+mod readme_blocks;
+use readme_blocks::toml_blocks;
 
 /// `fragment` (a controller table) in place of the controller of the last `[[bearing]]` entry of
 /// `whole`, right after that entry.
