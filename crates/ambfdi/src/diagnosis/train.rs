@@ -16,11 +16,72 @@ use super::signature::signature_table;
 use crate::bearing::Bearing;
 use crate::closed_loop::ClosedLoop;
 use crate::residual::{
-    AxisEquations, CorrRef, MeasurementSet, NetworkSpec, TrainingSettings, generate_training_set,
-    paper_networks, train_networks,
+    AxisEquations, CorrRef, MeasurementSet, NetworkSpec, TrainedNetwork, TrainingSettings,
+    generate_training_set, paper_networks, train_networks,
 };
 use crate::rig::Rig;
 use crate::simulation::View;
+
+/// Of each network's candidates, the one with the lowest worst-case MSD on the selection's
+/// healthy records (the first candidate when there are none), its index and MSD in its report.
+fn select_candidates(
+    specs: &[NetworkSpec],
+    candidates: &[Vec<TrainedNetwork>],
+    selection: &[HealthyRecord],
+) -> Result<Vec<TrainedNetwork>, DiagnosisError> {
+    let mut networks = Vec::new();
+    for (i, spec) in specs.iter().enumerate() {
+        let mut best: Option<(f64, usize)> = None;
+        for (c, cand) in candidates.iter().enumerate() {
+            let mut worst: f64 = 0.0;
+            for r in selection {
+                let m = network_msd(&cand[i], &r.values, 1.0).map_err(DiagnosisError::Data)?;
+                worst = worst.max(m.msd_percent);
+            }
+            if best.is_none_or(|b| worst < b.0) {
+                best = Some((worst, c));
+            }
+        }
+        let (worst, c) = best.unwrap_or((f64::NAN, 0));
+        let mut n = candidates[c][i].clone();
+        debug_assert_eq!(n.spec.name, spec.name);
+        n.report.candidate = c;
+        n.report.selection_msd_percent = worst;
+        networks.push(n);
+    }
+    Ok(networks)
+}
+
+/// The healthy records training simulates: two at 30 % noise for the candidates' selection (when
+/// there are several candidates), the calibration's, and the band's speed by speed.
+struct HealthyPlan {
+    speeds: Vec<f64>,
+    selection: Vec<HealthyJob>,
+    calibration: Vec<HealthyJob>,
+    band: Vec<Vec<HealthyJob>>,
+}
+
+impl HealthyPlan {
+    fn new(rig: &Rig, settings: &DetectorSettings) -> HealthyPlan {
+        let (ts, cal) = (&settings.training, &settings.calibration);
+        let speeds = if cal.band_points >= 2 {
+            band_speeds(ts.speed_range(rig), cal.band_points)
+        } else {
+            Vec::new()
+        };
+        let selection = if ts.candidates > 1 {
+            healthy_jobs(rig, cal, &[30.0], 2, ts.unbalance_mass, 0x5E1E)
+        } else {
+            Vec::new()
+        };
+        HealthyPlan {
+            calibration: calibration_jobs(rig, cal, ts.unbalance_mass),
+            band: band_jobs(rig, cal, &speeds, [0.05e-3, 0.3e-3]),
+            speeds,
+            selection,
+        }
+    }
+}
 
 /// Everything a detector is trained with.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -107,30 +168,19 @@ pub fn train_detector(
         &tick,
         &signals,
     )?;
-    // Every healthy record training simulates (the candidates' selection, the calibration, each
-    // speed of the band) is planned here and simulated in one parallel batch beside the networks'
-    // training: none depends on the networks, and each has its own seed and settings, so the
-    // values are those of one batch per purpose.
+    // Every healthy record training simulates is planned here and simulated in one parallel
+    // batch beside the networks' training: none depends on the networks, and each has its own
+    // seed and settings, so the values are those of one batch per purpose.
     let cal = &settings.calibration;
-    let speeds = if cal.band_points >= 2 {
-        band_speeds(ts.speed_range(rig), cal.band_points)
-    } else {
-        Vec::new()
-    };
-    let selection_jobs = if ts.candidates > 1 {
-        healthy_jobs(rig, cal, &[30.0], 2, ts.unbalance_mass, 0x5E1E)
-    } else {
-        Vec::new()
-    };
-    let calibration_jobs = calibration_jobs(rig, cal, ts.unbalance_mass);
-    let band_jobs = band_jobs(rig, cal, &speeds, [0.05e-3, 0.3e-3]);
-    let all_jobs: Vec<HealthyJob> = selection_jobs
+    cal.validate()?;
+    let plan = HealthyPlan::new(rig, settings);
+    let all_jobs: Vec<HealthyJob> = plan
+        .selection
         .iter()
-        .chain(&calibration_jobs)
-        .chain(band_jobs.iter().flatten())
+        .chain(&plan.calibration)
+        .chain(plan.band.iter().flatten())
         .cloned()
         .collect();
-    cal.validate()?;
     // Several candidates per network (their own seeds); keep the one with the lowest worst-case
     // MSD on simulated healthy windows (records distinct from the calibration's).
     let (candidates, healthy) = rayon::join(
@@ -146,41 +196,29 @@ pub fn train_detector(
         || simulate_healthy(&all_jobs, &corrs, cal, &signals),
     );
     let (candidates, mut healthy) = (candidates?, healthy?.into_iter());
-    let selection: Vec<HealthyRecord> = healthy.by_ref().take(selection_jobs.len()).collect();
+    let selection: Vec<HealthyRecord> = healthy.by_ref().take(plan.selection.len()).collect();
     let calibration_records: Vec<HealthyRecord> =
-        healthy.by_ref().take(calibration_jobs.len()).collect();
-    let band_records: Vec<Vec<HealthyRecord>> = band_jobs
+        healthy.by_ref().take(plan.calibration.len()).collect();
+    let band_records: Vec<Vec<HealthyRecord>> = plan
+        .band
         .iter()
         .map(|j| healthy.by_ref().take(j.len()).collect())
         .collect();
-    let mut networks = Vec::new();
-    for (i, spec) in specs.iter().enumerate() {
-        let mut best: Option<(f64, usize)> = None;
-        for (c, cand) in candidates.iter().enumerate() {
-            let mut worst: f64 = 0.0;
-            for r in &selection {
-                let m = network_msd(&cand[i], &r.values, 1.0).map_err(DiagnosisError::Data)?;
-                worst = worst.max(m.msd_percent);
-            }
-            if best.is_none_or(|b| worst < b.0) {
-                best = Some((worst, c));
-            }
-        }
-        let (worst, c) = best.unwrap_or((f64::NAN, 0));
-        let mut n = candidates[c][i].clone();
-        debug_assert_eq!(n.spec.name, spec.name);
-        n.report.candidate = c;
-        n.report.selection_msd_percent = worst;
-        networks.push(n);
-    }
+    let networks = select_candidates(&specs, &candidates, &selection)?;
     progress(Stage::Networks);
     let mut calibration =
         calibrate_on(rig, &networks, &corrs, cal, &calibration_records, &signals)?;
     // The band's corners: low-vibration speeds and antiresonances the random training set rarely
     // visits; no false alarm anywhere in the band at 0-60 % noise and 0.05-0.3 g per disc.
     if cal.band_points >= 2 {
-        calibration.band =
-            calibrate_band_on(rig, &networks, cal, &speeds, &band_records, &calibration)?;
+        calibration.band = calibrate_band_on(
+            rig,
+            &networks,
+            cal,
+            &plan.speeds,
+            &band_records,
+            &calibration,
+        )?;
     }
     progress(Stage::Calibration);
     let mut signatures = Vec::new();
