@@ -20,7 +20,9 @@ mod trend;
 mod verdict;
 
 pub use calibrate::{
-    CalibrationSettings, HealthyRecord, band_speeds, calibrate, calibrate_band, healthy_records,
+    CalibrationSettings, HealthyJob, HealthyRecord, band_jobs, band_speeds, calibrate,
+    calibrate_band, calibrate_band_on, calibrate_on, calibration_jobs, healthy_jobs,
+    healthy_records, simulate_healthy,
 };
 pub use commission::{
     BaselineEntry, CommissionSettings, CommissionWarning, Commissioning, FIT_NAMES, FitParameter,
