@@ -5,8 +5,8 @@ use std::sync::OnceLock;
 
 use ambfdi::config::{DEFAULT_RIG, detector_settings, parse};
 use ambfdi::diagnosis::{
-    Detector, DetectorError, Diagnosis, RecordSettings, Status, diagnose, simulate_evidence,
-    train_detector,
+    Detector, DetectorError, Diagnosis, HealthyJob, RecordSettings, Status, band_jobs, calibrate,
+    diagnose, healthy_jobs, simulate_evidence, simulate_healthy, train_detector,
 };
 use ambfdi::fault::{FaultKind, apply, parse_fault};
 use ambfdi::rig::Rig;
@@ -209,4 +209,83 @@ fn bias_current_faults_are_reported_as_invisible() {
     assert!(table.invisible_kinds().contains(&FaultKind::SensorGain));
     let table = detector().signature(View::True).unwrap();
     assert!(!table.invisible_kinds().contains(&FaultKind::SensorGain));
+}
+
+/// Training simulates its healthy records (selection, calibration, the band's speeds) in one
+/// parallel batch beside the networks; the calibration's own entry point, one batch for its own
+/// records, gives the same records (their MSD to the bit, not only the thresholds, which may sit
+/// at the floor) and thresholds.
+#[test]
+fn one_batch_of_healthy_records_gives_the_calibration_of_one_batch_per_purpose() {
+    let d = detector();
+    assert!(
+        d.active.is_none(),
+        "the default rig trains a passive detector"
+    );
+    let cfg = parse(DEFAULT_RIG, "default").unwrap();
+    let s = detector_settings(&cfg).unwrap();
+    let cal = calibrate(
+        &cfg.rig,
+        &d.networks,
+        &d.correlations(),
+        &s.calibration,
+        s.training.unbalance_mass,
+        &[],
+    )
+    .unwrap();
+    assert_eq!(cal.records.len(), d.calibration.records.len());
+    for (a, b) in cal.records.iter().zip(&d.calibration.records) {
+        assert_eq!(a.seed, b.seed);
+        assert_eq!(a.msd.len(), b.msd.len());
+        for (name, m) in &a.msd {
+            assert!(
+                *m > 0.0,
+                "{name}: a healthy MSD of exactly 0 would prove nothing"
+            );
+            assert_eq!(
+                m.to_bits(),
+                b.msd[name].to_bits(),
+                "{name}, seed {}",
+                a.seed
+            );
+        }
+    }
+    for (name, t) in &cal.thresholds {
+        assert_eq!(
+            t.to_bits(),
+            d.calibration.thresholds[name].to_bits(),
+            "{name}"
+        );
+    }
+}
+
+/// Healthy records of several purposes and speeds simulated in one batch have, window by window,
+/// the bits they have when each purpose is simulated on its own.
+#[test]
+fn healthy_records_do_not_depend_on_the_batch_they_are_simulated_in() {
+    let d = detector();
+    let cfg = parse(DEFAULT_RIG, "default").unwrap();
+    let mut s = detector_settings(&cfg).unwrap().calibration;
+    (s.windows, s.window_s) = (2, 0.25);
+    let corrs = d.correlations();
+    let mass = [0.05e-3, 0.3e-3];
+    let a = healthy_jobs(&cfg.rig, &s, &[30.0], 1, mass, 0x5E1E);
+    let b = band_jobs(&cfg.rig, &s, &[2700.0, 3000.0, 3300.0], mass);
+    assert_eq!(b[1].len(), 0, "none at the rig's own speed");
+    let all: Vec<HealthyJob> = a.iter().chain(b.iter().flatten()).cloned().collect();
+    let together = simulate_healthy(&all, &corrs, &s, &[]).unwrap();
+    let mut apart = simulate_healthy(&a, &corrs, &s, &[]).unwrap();
+    for speed in &b {
+        apart.extend(simulate_healthy(speed, &corrs, &s, &[]).unwrap());
+    }
+    assert_eq!(together.len(), 2 + 2 * 5);
+    assert_eq!(together.len(), apart.len());
+    for (x, y) in together.iter().zip(&apart) {
+        assert_eq!((x.seed, &x.unbalance), (y.seed, &y.unbalance));
+        for (rx, ry) in x.values.rows.iter().zip(&y.values.rows) {
+            for (u, v) in rx.iter().zip(ry) {
+                assert_eq!(u.to_bits(), v.to_bits(), "seed {}", x.seed);
+            }
+        }
+    }
 }
