@@ -215,7 +215,24 @@ pub fn simulate_healthy(
     settings: &CalibrationSettings,
     signals: &[TestSignal],
 ) -> Result<Vec<HealthyRecord>, DiagnosisError> {
-    jobs.par_iter()
+    let mut groups = simulate_grouped(&[jobs], correlations, settings, signals)?;
+    Ok(groups.pop().unwrap_or_default())
+}
+
+/// Simulate groups of planned healthy records (purposes, speeds) in one parallel batch; the
+/// records come back in their groups, in the order of each group.
+///
+/// # Errors
+/// A failed simulation.
+pub fn simulate_grouped(
+    groups: &[&[HealthyJob]],
+    correlations: &[CorrRef],
+    settings: &CalibrationSettings,
+    signals: &[TestSignal],
+) -> Result<Vec<Vec<HealthyRecord>>, DiagnosisError> {
+    let jobs: Vec<&HealthyJob> = groups.iter().flat_map(|g| g.iter()).collect();
+    let records: Vec<HealthyRecord> = jobs
+        .par_iter()
         .map(|job| {
             let mut r = job.rig.clone();
             r.excitation.noise = r.excitation.noise.at_level(job.noise_percent);
@@ -239,7 +256,12 @@ pub fn simulate_healthy(
                 values,
             })
         })
-        .collect()
+        .collect::<Result<_, DiagnosisError>>()?;
+    let mut records = records.into_iter();
+    Ok(groups
+        .iter()
+        .map(|g| records.by_ref().take(g.len()).collect())
+        .collect())
 }
 
 /// Simulate healthy records ([`healthy_jobs`], then [`simulate_healthy`]).
@@ -418,12 +440,8 @@ pub fn calibrate_band(
     base: &Calibration,
 ) -> Result<Vec<super::detector::SpeedThresholds>, DiagnosisError> {
     let jobs = band_jobs(rig, settings, speeds, unbalance_mass);
-    let flat: Vec<HealthyJob> = jobs.iter().flatten().cloned().collect();
-    let mut recs = simulate_healthy(&flat, correlations, settings, signals)?.into_iter();
-    let per_speed: Vec<Vec<HealthyRecord>> = jobs
-        .iter()
-        .map(|j| recs.by_ref().take(j.len()).collect())
-        .collect();
+    let groups: Vec<&[HealthyJob]> = jobs.iter().map(Vec::as_slice).collect();
+    let per_speed = simulate_grouped(&groups, correlations, settings, signals)?;
     calibrate_band_on(rig, networks, settings, speeds, &per_speed, base)
 }
 

@@ -22,7 +22,7 @@ mod verdict;
 pub use calibrate::{
     CalibrationSettings, HealthyJob, HealthyRecord, band_jobs, band_speeds, calibrate,
     calibrate_band, calibrate_band_on, calibrate_on, calibration_jobs, healthy_jobs,
-    healthy_records, simulate_healthy,
+    healthy_records, simulate_grouped, simulate_healthy,
 };
 pub use commission::{
     BaselineEntry, CommissionSettings, CommissionWarning, Commissioning, FIT_NAMES, FitParameter,

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::DiagnosisError;
 use super::calibrate::{
     CalibrationSettings, HealthyJob, HealthyRecord, band_jobs, band_speeds, calibrate_band_on,
-    calibrate_on, calibration_jobs, healthy_jobs, simulate_healthy,
+    calibrate_on, calibration_jobs, healthy_jobs, simulate_grouped,
 };
 use super::detector::{AxisNominal, DETECTOR_FORMAT, DETECTOR_FORMAT_VERSION, Detector};
 use super::msd::network_msd;
@@ -174,12 +174,9 @@ pub fn train_detector(
     let cal = &settings.calibration;
     cal.validate()?;
     let plan = HealthyPlan::new(rig, settings);
-    let all_jobs: Vec<HealthyJob> = plan
-        .selection
-        .iter()
-        .chain(&plan.calibration)
-        .chain(plan.band.iter().flatten())
-        .cloned()
+    let groups: Vec<&[HealthyJob]> = [&plan.selection[..], &plan.calibration[..]]
+        .into_iter()
+        .chain(plan.band.iter().map(Vec::as_slice))
         .collect();
     // Several candidates per network (their own seeds); keep the one with the lowest worst-case
     // MSD on simulated healthy windows (records distinct from the calibration's).
@@ -193,17 +190,12 @@ pub fn train_detector(
             }
             Ok(candidates)
         },
-        || simulate_healthy(&all_jobs, &corrs, cal, &signals),
+        || simulate_grouped(&groups, &corrs, cal, &signals),
     );
     let (candidates, mut healthy) = (candidates?, healthy?.into_iter());
-    let selection: Vec<HealthyRecord> = healthy.by_ref().take(plan.selection.len()).collect();
-    let calibration_records: Vec<HealthyRecord> =
-        healthy.by_ref().take(plan.calibration.len()).collect();
-    let band_records: Vec<Vec<HealthyRecord>> = plan
-        .band
-        .iter()
-        .map(|j| healthy.by_ref().take(j.len()).collect())
-        .collect();
+    let selection: Vec<HealthyRecord> = healthy.next().unwrap_or_default();
+    let calibration_records: Vec<HealthyRecord> = healthy.next().unwrap_or_default();
+    let band_records: Vec<Vec<HealthyRecord>> = healthy.collect();
     let networks = select_candidates(&specs, &candidates, &selection)?;
     progress(Stage::Networks);
     let mut calibration =
