@@ -145,12 +145,10 @@ pub fn lowest_modes(
     // entry as the sums of the dense matrices would be formed (the same bits), straight into
     // the sparse matrix: no dense n x n temporary. K_eff is K with each axis's feed-through
     // subtracted on its diagonal entry (`LoopStructure::k_effective`).
-    let mut diag_k_eff: Vec<(usize, f64)> = Vec::new();
+    let diag_k_eff = s.k_effective_diagonal();
     let mut diag_control: Vec<(usize, f64)> = Vec::new();
     let mut axes = Vec::new();
     for ax in &s.axes {
-        let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
-        diag_k_eff.push((ax.dof, s.k[(ax.dof, ax.dof)] - fb));
         let k = ax.controller.order();
         let shifted = &ax.controller.a - DMatrix::identity(k, k) * sig;
         let lu = shifted.clone().lu();

@@ -179,6 +179,15 @@ impl LoopStructure {
         fold_feed_through(&self.k, &self.axes)
     }
 
+    /// The entries of [`LoopStructure::k_effective`] that differ from K, `(dof, value)` at each
+    /// AMB DOF (the same bits), for those who form K_eff entry by entry.
+    pub fn k_effective_diagonal(&self) -> Vec<(usize, f64)> {
+        self.axes
+            .iter()
+            .map(|ax| (ax.dof, self.k[(ax.dof, ax.dof)] - feed_through(ax)))
+            .collect()
+    }
+
     /// Index of a state by label.
     pub fn state_index(&self, label: &str) -> Option<usize> {
         self.state_labels.iter().position(|l| l == label)
@@ -195,10 +204,14 @@ impl LoopStructure {
 fn fold_feed_through(k: &DMatrix<f64>, axes: &[AmbAxis]) -> DMatrix<f64> {
     let mut k_eff = k.clone();
     for ax in axes {
-        let fb = ax.force_per_command() * ax.controller.d * ax.params.sensor_gain;
-        k_eff[(ax.dof, ax.dof)] -= fb;
+        k_eff[(ax.dof, ax.dof)] -= feed_through(ax);
     }
     k_eff
+}
+
+/// An axis's direct feed-through stiffness `ki kp Dc ks`.
+fn feed_through(ax: &AmbAxis) -> f64 {
+    ax.force_per_command() * ax.controller.d * ax.params.sensor_gain
 }
 
 impl ClosedLoop {
